@@ -56,7 +56,7 @@ class DDPGConfig:
     """L2 weight decay of the critic."""
     learn_every: int = 10
     """Env steps between learning phases."""
-    learn_updates: int = 10
+    learn_updates: int = 15
     """Gradient updates in each learning phase."""
     warmup: int = 1_000
     """Transitions stored before the first update."""
@@ -148,6 +148,60 @@ def default_device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
+class LeanAdam:
+    """Adam (Kingma and Ba 2015) on a list of parameters, stepped with gradients passed in.
+
+    The same arithmetic as ``torch.optim.Adam(params, lr, weight_decay=...,
+    fused=True)``, through the same fused kernel, without torch.optim's per-step
+    bookkeeping (parameter groups, state checks, hooks), which costs about
+    0.1 ms a step: 4% of a DDPG update at batch 128 on a CPU. On a device with
+    no fused kernel it falls back to ``torch.optim.Adam``.
+
+    Args:
+        params: The parameters to optimise.
+        lr: Learning rate.
+        weight_decay: L2 penalty added to each gradient (``torch.optim.Adam``'s, not AdamW's).
+        betas: Decay rates of the first and second moment estimates.
+        eps: Added to the denominator, for stability.
+    """
+
+    def __init__(self, params: Any, lr: float, weight_decay: float = 0.0,
+                 betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8) -> None:
+        self.params: list[torch.Tensor] = list(params)
+        self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
+        self._fallback = None
+        if self.params[0].device.type not in ("cpu", "cuda"):
+            self._fallback = torch.optim.Adam(self.params, lr=lr, betas=betas, eps=eps, weight_decay=weight_decay)
+            return
+        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
+        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
+        self.steps = [torch.zeros((), dtype=torch.float32, device=p.device) for p in self.params]
+
+    @torch.no_grad()
+    def step(self, grads: tuple[torch.Tensor, ...] | list[torch.Tensor]) -> None:
+        """One Adam step with ``grads``, one per parameter, in the order of ``params``."""
+        if self._fallback is not None:
+            for p, g in zip(self.params, grads, strict=True):
+                p.grad = g
+            self._fallback.step()
+            return
+        torch._foreach_add_(self.steps, 1)
+        torch._fused_adam_(self.params, list(grads), self.exp_avgs, self.exp_avg_sqs, [], self.steps,
+                           lr=self.lr, beta1=self.betas[0], beta2=self.betas[1], weight_decay=self.weight_decay,
+                           eps=self.eps, amsgrad=False, maximize=False, grad_scale=None, found_inf=None)
+
+
+def clip_grad_norm(grads: tuple[torch.Tensor, ...] | list[torch.Tensor], max_norm: float) -> torch.Tensor:
+    """Scale ``grads`` in place so that their joint L2 norm is at most ``max_norm``; return the norm before.
+
+    The arithmetic of ``torch.nn.utils.clip_grad_norm_(foreach=True)``, on
+    gradients held in a list rather than in ``.grad``.
+    """
+    total = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2.0)), 2.0)
+    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
+    return total
+
+
 class ReplayBuffer:
     """A preallocated ring buffer of transitions, sampled uniformly.
 
@@ -163,12 +217,18 @@ class ReplayBuffer:
                  device: torch.device | str = "cpu") -> None:
         self.capacity = capacity
         self.device = torch.device(device)
-        self.states = np.zeros((capacity, state_size), dtype=np.float32)
-        self.actions = np.zeros((capacity, action_size), dtype=np.float32)
-        self.rewards = np.zeros((capacity, 1), dtype=np.float32)
-        self.next_states = np.zeros((capacity, state_size), dtype=np.float32)
-        self.terminals = np.zeros((capacity, 1), dtype=np.float32)
-        self.horizons = np.ones((capacity, 1), dtype=np.float32)  # steps before the bootstrap
+        # One row per transition: [state, action, reward, next_state, terminal, horizon].
+        # One table, so that a sample is one gather and one copy, not six.
+        widths = {"states": state_size, "actions": action_size, "rewards": 1,
+                  "next_states": state_size, "terminals": 1, "horizons": 1}
+        self._table = np.zeros((capacity, sum(widths.values())), dtype=np.float32)
+        self._columns: list[slice] = []
+        start = 0
+        for name, width in widths.items():
+            self._columns.append(slice(start, start + width))
+            setattr(self, name, self._table[:, start:start + width])  # a view, e.g. self.states (capacity, S)
+            start += width
+        self.horizons[:] = 1.0  # env steps between a state and the state it bootstraps from
         self.rng = np.random.default_rng(seed)
         self.pos = 0  # where the next transition goes
         self.size = 0  # transitions stored
@@ -213,8 +273,8 @@ class ReplayBuffer:
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = self.rng.integers(0, self.size, size=batch_size)
-        arrays = (self.states, self.actions, self.rewards, self.next_states, self.terminals, self.horizons)
-        return tuple(torch.from_numpy(a[idx]).to(self.device) for a in arrays)
+        rows = torch.from_numpy(self._table[idx]).to(self.device)  # (B, 2S + A + 3)
+        return tuple(rows[:, c] for c in self._columns)  # views, no further copies
 
 
 class OUNoise:
@@ -295,10 +355,8 @@ class Agent:
         self.actor_target = Actor(state_size, action_size, seed, *cfg.actor_units).to(self.device)
         self.critic = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
         self.critic_target = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
-        fused = {"fused": True} if self.device.type in ("cpu", "cuda") else {}
-        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor, **fused)
-        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic,
-                                                 weight_decay=cfg.weight_decay, **fused)
+        self.actor_optimizer = LeanAdam(self.actor.parameters(), lr=cfg.lr_actor)
+        self.critic_optimizer = LeanAdam(self.critic.parameters(), lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
                              cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
@@ -417,22 +475,22 @@ class Agent:
         """
         states, actions, rewards, next_states, terminals, horizons = batch
         cfg = self.config
+        # All four networks hold the same observation statistics (_sync_normaliser and
+        # load set them together), so each batch is standardised once, not five times.
+        z, z_next = self.actor.normalise(states), self.actor.normalise(next_states)
         # Critic: regress Q(s, a) on the TD target.
-        target = self.td_target(rewards, next_states, terminals, horizons)
-        critic_loss = F.mse_loss(self.critic(states, actions), target)
-        self.critic_optimizer.zero_grad(set_to_none=True)
-        critic_loss.backward()
+        with torch.no_grad():
+            q_next = self.critic_target.from_standardised(z_next, self.actor_target.from_standardised(z_next))
+            target = self._bootstrap(rewards, q_next, terminals, horizons)
+        critic_loss = F.mse_loss(self.critic.from_standardised(z, actions), target)
+        critic_grads = torch.autograd.grad(critic_loss, self.critic_optimizer.params)
         if cfg.critic_grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.critic_grad_clip, foreach=True)
-        self.critic_optimizer.step()
+            clip_grad_norm(critic_grads, cfg.critic_grad_clip)
+        self.critic_optimizer.step(critic_grads)
         # Actor: follow the critic's gradient, dQ/da * da/dtheta. autograd.grad asks
         # for the actor's gradients only, so none are wasted on the critic's weights.
-        actor_params = self._pairs[0][1]
-        actor_loss = -self.critic(states, self.actor(states)).mean()
-        grads = torch.autograd.grad(actor_loss, actor_params)
-        for p, g in zip(actor_params, grads, strict=True):
-            p.grad = g
-        self.actor_optimizer.step()
+        actor_loss = -self.critic.from_standardised(z, self.actor.from_standardised(z)).mean()
+        self.actor_optimizer.step(torch.autograd.grad(actor_loss, self.actor_optimizer.params))
         self.soft_update(cfg.tau)
         self.updates += 1
         return critic_loss.detach(), actor_loss.detach()
@@ -445,6 +503,10 @@ class Agent:
         ``h`` is each transition's horizon (1, or up to ``n_step`` for n-step returns).
         """
         q_next = self.critic_target(next_states, self.actor_target(next_states))
+        return self._bootstrap(rewards, q_next, terminals, horizons)
+
+    def _bootstrap(self, rewards: torch.Tensor, q_next: torch.Tensor, terminals: torch.Tensor,
+                   horizons: torch.Tensor | None) -> torch.Tensor:
         discount = self.config.gamma if horizons is None else self.config.gamma ** horizons
         return rewards + discount * (1.0 - terminals) * q_next
 
@@ -472,6 +534,9 @@ class Agent:
         if critic_path is not None:
             load_weights(self.critic, critic_path)
             self.critic_target.load_state_dict(self.critic.state_dict())
+        # learn() standardises with the actor's statistics for all four networks.
+        for net in (self.critic, self.critic_target):
+            net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
 
 
 def _atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
@@ -527,8 +592,14 @@ class TrainResult:
     """Score of each episode (the mean over the arms for a vector env)."""
     means: list[float] = field(default_factory=list)
     """Mean of the last (up to) 100 scores, after each episode."""
+    times: list[float] = field(default_factory=list)
+    """Seconds of training at the end of each episode."""
     solved_episode: int | None = None
     """First episode whose trailing 100-episode mean is at least 30, or None."""
+    selection: list[tuple[int, float]] = field(default_factory=list)
+    """(episode, greedy score on the selection episodes), each time it was measured."""
+    checkpoint_episode: int | None = None
+    """The episode whose weights the checkpoint files hold, or None."""
     wall_time: float = 0.0
     """Seconds of training, from the first reset to the last episode's end."""
     solved_time: float | None = None
@@ -608,15 +679,26 @@ def rollout(env: gym.Env | gym.vector.VectorEnv, policy: Callable[[np.ndarray], 
 
 def train(env: gym.Env | gym.vector.VectorEnv, agent: Agent, n_episodes: int = 300,
           seed: int | None = None, checkpoint_dir: str | os.PathLike | None = ".",
-          stop_when_solved: bool = True, progress: bool = True) -> TrainResult:
+          stop_when_solved: bool = True, progress: bool = True,
+          select_env: gym.Env | gym.vector.VectorEnv | None = None, select_every: int = 10,
+          select_seed: int = 20_000) -> TrainResult:
     """Train ``agent`` on ``env`` until solved or ``n_episodes`` have run.
 
-    Solved means a mean score of at least 30 over the last 100 episodes. When
-    solved, and whenever the trailing mean reaches a new best after that, the
+    Solved means a mean score of at least 30 over the last 100 episodes. The
     weights go to ``checkpoint_actor.pth`` and ``checkpoint_critic.pth`` in
-    ``checkpoint_dir``; before it is solved, the best trailing mean so far is
-    saved the same way. Ctrl-C stops training cleanly: the result so far is
-    returned with ``interrupted=True`` and the saved files are intact.
+    ``checkpoint_dir``, chosen in one of two ways:
+
+    - with ``select_env``: every ``select_every`` episodes, at the solving
+      episode and at the last, the greedy policy (no noise) plays one round of
+      ``select_env`` (N episodes for N arms, seeds ``select_seed`` + i), and the
+      checkpoint keeps the weights that scored best there. DDPG's policy can
+      dip while its noisy training scores still hold the trailing mean up, so
+      this picks the policy a user would want, as SB3's ``EvalCallback`` does;
+    - without: the weights at each new best trailing mean (of at least 10
+      episodes), which at the solving episode are the solving weights.
+
+    Ctrl-C stops training cleanly: the result so far is returned with
+    ``interrupted=True`` and the saved files are intact.
 
     Args:
         env: A single env or a vector env (an episode's score is then the mean
@@ -628,12 +710,25 @@ def train(env: gym.Env | gym.vector.VectorEnv, agent: Agent, n_episodes: int = 3
         checkpoint_dir: Where checkpoints go; None saves nothing.
         stop_when_solved: Stop at the first solving episode.
         progress: Show a tqdm progress bar.
+        select_env: Env on which to score the greedy policy for the checkpoint;
+            use seeds apart from training's and from the final evaluation's.
+        select_every: Episodes between two selection rounds.
+        select_seed: Seed of the first selection episode (the same every round).
     """
     n = _num_arms(env) or 1
     if n != agent.num_arms:
         raise ValueError(f"the env has {n} arm(s) but the agent was built for {agent.num_arms}")
+    if isinstance(select_every, bool) or not isinstance(select_every, int) or select_every < 1:
+        raise ValueError(f"select_every must be an integer >= 1, got {select_every!r}")
     result = TrainResult()
-    best_mean = -math.inf
+    best = -math.inf  # best trailing mean, or best selection score with select_env
+
+    def save(episode: int) -> None:
+        if checkpoint_dir is not None:
+            agent.save(os.path.join(checkpoint_dir, "checkpoint_actor.pth"),
+                       os.path.join(checkpoint_dir, "checkpoint_critic.pth"))
+            result.checkpoint_episode = episode
+
     bar = tqdm(total=n_episodes, disable=not progress, unit="ep", dynamic_ncols=True)
     start = time.perf_counter()
     try:
@@ -644,20 +739,27 @@ def train(env: gym.Env | gym.vector.VectorEnv, agent: Agent, n_episodes: int = 3
             result.scores.append(score)
             mean = float(np.mean(result.scores[-SOLVED_WINDOW:]))
             result.means.append(mean)
+            just_solved = result.solved_episode is None and solved_at(result.scores) == episode
+            if select_env is not None:
+                if episode % select_every == 0 or just_solved or episode == n_episodes:
+                    rounds = _num_arms(select_env) or 1
+                    greedy = float(evaluate(select_env, agent.actor, rounds, select_seed).mean())
+                    result.selection.append((episode, greedy))
+                    if greedy > best:
+                        best = greedy
+                        save(episode)
+            elif mean > best and len(result.scores) >= 10:
+                best = mean
+                save(episode)
+            elif just_solved:
+                save(episode)
             result.wall_time = time.perf_counter() - start
+            result.times.append(result.wall_time)
+            if just_solved:
+                result.solved_episode, result.solved_time = episode, result.wall_time
             bar.update(1)
             bar.set_postfix_str(f"score {score:5.2f}  mean100 {mean:5.2f}  "
                                 f"{result.wall_time / 60:4.1f} min")
-            just_solved = result.solved_episode is None and solved_at(result.scores) == episode
-            if just_solved:
-                result.solved_episode, result.solved_time = episode, result.wall_time
-            if checkpoint_dir is not None and mean > best_mean and len(result.scores) >= 10:
-                best_mean = mean
-                agent.save(os.path.join(checkpoint_dir, "checkpoint_actor.pth"),
-                           os.path.join(checkpoint_dir, "checkpoint_critic.pth"))
-            elif checkpoint_dir is not None and just_solved:
-                agent.save(os.path.join(checkpoint_dir, "checkpoint_actor.pth"),
-                           os.path.join(checkpoint_dir, "checkpoint_critic.pth"))
             if just_solved and stop_when_solved:
                 break
     except KeyboardInterrupt:

@@ -95,7 +95,14 @@ class Actor(_Normalised):
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         """Map states (S,) or (B, S) to actions (A,) or (B, A) in [-1, 1]."""
-        x = torch.relu(self.fc1(self.normalise(state)))
+        return self.from_standardised(self.normalise(state))
+
+    def from_standardised(self, z: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` on states already standardised by :meth:`normalise`: (B, S) -> (B, A).
+
+        Lets a learner standardise a batch once for several networks.
+        """
+        x = torch.relu(self.fc1(z))
         x = torch.relu(self.fc2(x))
         return torch.tanh(self.fc3(x))
 
@@ -128,6 +135,13 @@ class Critic(_Normalised):
         if action.shape[-1] != self.action_size or action.shape[:-1] != state.shape[:-1]:
             raise ValueError(f"actions must have shape {(*state.shape[:-1], self.action_size)} "
                              f"to match states {tuple(state.shape)}, got {tuple(action.shape)}")
-        xs = torch.relu(self.fcs1(self.normalise(state)))
+        return self.from_standardised(self.normalise(state), action)
+
+    def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` on states already standardised by :meth:`normalise`, unchecked: (B, S), (B, A) -> (B, 1).
+
+        Lets a learner standardise a batch once for several networks.
+        """
+        xs = torch.relu(self.fcs1(z))
         x = torch.relu(self.fc2(torch.cat((xs, action), dim=-1)))
         return self.fc3(x)

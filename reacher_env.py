@@ -105,13 +105,16 @@ _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS_SIZE - 1  # everything but the goal speed comes from sensors
 
 
-def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81) -> str:
+def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81,
+               goal_lift: bool = False) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
 
-    Every body, joint, geom, site, actuator and sensor is named ``<part>_<i>``
-    for arm ``i``; the code looks them up by these names. No geom collides: the
-    arms are independent, and the hand-goal touch is a ``distance`` sensor, as
-    Unity's goal is a trigger that pushes nothing.
+    Every body, joint, geom, site and sensor is named ``<part>_<i>`` for arm
+    ``i``; the code looks them up by these names. No geom collides: the arms are
+    independent, and the hand-goal touch is a ``distance`` sensor, as Unity's
+    goal is a trigger that pushes nothing. There are no actuators: an action is
+    an external world-frame torque on each segment (``MjData.xfrc_applied``), as
+    Unity's ``Rigidbody.AddTorque`` is.
 
     Each goal rides a frictionless turntable (a hinge about the shoulder's
     vertical axis): spun at a constant speed it advances its angle by the same
@@ -121,6 +124,8 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
         num_arms: Number of arms, laid out on a line ``ARM_SPACING`` apart.
         goal_size: Goal diameter in Unity units; the sphere's radius is half of it.
         gravity: Acceleration along the world z axis (up), in units/s^2.
+        goal_lift: Give each goal a vertical slide joint, for the optional wobble
+            (without it, the goal's only joint is its turntable: a cheaper model).
 
     Returns:
         The model as an MJCF XML string.
@@ -129,7 +134,7 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
     lower_centre = LOWER_ARM_CENTRE - ELBOW_DEPTH  # below the elbow
     hand = HAND_DEPTH - ELBOW_DEPTH
     goal_radius = goal_size * UNIT_SPHERE_RADIUS
-    arms, goals, actuators, sensors, touches = [], [], [], [], []
+    arms, goals, sensors, touches = [], [], [], []
     for i in range(num_arms):
         x = i * ARM_SPACING
         # Bodies of arm i come first and in this order (shoulder, upper, lower),
@@ -157,23 +162,21 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
       </body>
     </body>""")
         # The turntable turns about -z, so that angle theta puts the goal at
-        # (8 sin theta, 8 cos theta): Unity's formula, with its z as our y.
+        # (8 sin theta, 8 cos theta): Unity's formula, with its z as our y. Gravity
+        # does no work on it; only the wobble's slide needs gravity compensation.
+        goal = f"""
+        <geom name="goal_geom_{i}" type="sphere" size="{goal_radius}" mass="1" material="goal"/>
+        <site name="goal_centre_{i}"/>"""
+        if goal_lift:
+            goal = f"""
+        <joint name="goal_lift_{i}" type="slide" axis="0 0 1" damping="0" armature="0"/>{goal}"""
         goals.append(f"""
-    <body name="goal_turntable_{i}" pos="{x} 0 0" gravcomp="1">
+    <body name="goal_turntable_{i}" pos="{x} 0 0">
       <joint name="goal_angle_{i}" axis="0 0 -1" damping="0" armature="0"/>
       <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
-      <body name="goal_{i}" pos="0 {GOAL_ORBIT_RADIUS} {GOAL_HEIGHT}" gravcomp="1">
-        <joint name="goal_lift_{i}" type="slide" axis="0 0 1" damping="0" armature="0"/>
-        <geom name="goal_geom_{i}" type="sphere" size="{goal_radius}" mass="1" material="goal"/>
-        <site name="goal_centre_{i}"/>
+      <body name="goal_{i}" pos="0 {GOAL_ORBIT_RADIUS} {GOAL_HEIGHT}" gravcomp="{int(goal_lift)}">{goal}
       </body>
     </body>""")
-        for seg, axes in (("upper_arm", "xy"), ("lower_arm", "xy")):
-            for axis in axes:
-                gear = "0 0 0 1 0 0" if axis == "x" else "0 0 0 0 1 0"
-                actuators.append(f"""
-    <motor name="{seg}_torque_{axis}_{i}" site="{seg}_centre_{i}" refsite="shoulder_frame_{i}"
-           gear="{gear.replace("1", str(TORQUE_SCALE))}" ctrlrange="-1 1"/>""")
         ref = f'reftype="site" refname="shoulder_frame_{i}"'
         for seg in _SEGMENTS:
             site = f"{seg}_centre_{i}"
@@ -219,8 +222,6 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
     <camera name="overview" mode="fixed" pos="{centre} {-distance} {0.6 * distance - 6}"
             xyaxes="1 0 0 0 0.5 0.866"/>{"".join(arms)}{"".join(goals)}
   </worldbody>
-  <actuator>{"".join(actuators)}
-  </actuator>
   <sensor>{"".join(sensors)}{"".join(touches)}
   </sensor>
 </mujoco>
@@ -234,15 +235,16 @@ class ArmPhysics:
         num_arms: Number of independent arms.
         goal_size: Goal diameter in Unity units (its sphere's radius is half of it).
         gravity: Acceleration along world z, in units/s^2 (negative pulls down).
+        goal_lift: Give the goals a vertical slide, for :meth:`set_goal_lifts`.
 
     Attributes:
         model: The compiled ``mujoco.MjModel``.
         data: Its ``mujoco.MjData``.
     """
 
-    def __init__(self, num_arms: int, goal_size: float, gravity: float) -> None:
+    def __init__(self, num_arms: int, goal_size: float, gravity: float, goal_lift: bool = False) -> None:
         self.num_arms = n = num_arms
-        self.model = m = mujoco.MjModel.from_xml_string(build_mjcf(num_arms, goal_size, gravity))
+        self.model = m = mujoco.MjModel.from_xml_string(build_mjcf(num_arms, goal_size, gravity, goal_lift))
         self.data = d = mujoco.MjData(m)
 
         def ids(kind: mujoco.mjtObj, part: str) -> np.ndarray:
@@ -255,18 +257,25 @@ class ArmPhysics:
             return slice(int(start[0]), int(start[0]) + step * n)
 
         joint, sensor, site = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_SENSOR, mujoco.mjtObj.mjOBJ_SITE
+        body = mujoco.mjtObj.mjOBJ_BODY
         # Views into MjData, found by name once, so that a step is a few array copies.
         self._arm_dofs = adr(ids(joint, "shoulder_x"), m.jnt_dofadr, 4)
         self._arm_qvel = d.qvel[self._arm_dofs]  # a view: the arms' hinge speeds
         angle_qpos = m.jnt_qposadr[ids(joint, "goal_angle")]
         self._goal_angle = angle_qpos  # qpos index of each goal's turntable angle
         self._goal_angle_dof = m.jnt_dofadr[ids(joint, "goal_angle")]
-        self._goal_lift = m.jnt_qposadr[ids(joint, "goal_lift")]
+        self._goal_lift = m.jnt_qposadr[ids(joint, "goal_lift")] if goal_lift else None
         obs = adr(ids(sensor, "upper_arm_pos"), m.sensor_adr, _ARM_SENSOR_SIZE)
         self._obs = d.sensordata[obs].reshape(n, _ARM_SENSOR_SIZE)
         self._gap = d.sensordata[adr(ids(sensor, "touch_gap"), m.sensor_adr, 1)]
-        self._ctrl = d.ctrl.reshape(n, ACTION_SIZE)
-        assert m.nu == n * ACTION_SIZE
+        def every(ids_: np.ndarray) -> slice:
+            """The strided slice that ``ids_`` is, checked."""
+            step = int(ids_[1] - ids_[0]) if n > 1 else 1
+            assert np.array_equal(ids_, ids_[0] + step * np.arange(n)), "unexpected layout"
+            return slice(int(ids_[0]), int(ids_[-1]) + 1, step)
+
+        # The torque (x, y) on each segment of each arm: views into xfrc_applied, (N, 2) each.
+        self._torques = tuple(d.xfrc_applied[every(ids(body, seg)), 3:5] for seg in _SEGMENTS)
         self._hand_site = ids(site, "hand")
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
@@ -284,26 +293,33 @@ class ArmPhysics:
         dofs = (self._arm_dofs.start + 4 * arms[:, None] + np.arange(4)).ravel()
         d.qpos[dofs] = 0.0  # the arm's hinges are all 0 when it hangs straight down
         d.qvel[dofs] = 0.0
-        self._ctrl[arms] = 0.0
+        for torque in self._torques:
+            torque[arms] = 0.0
         d.qpos[self._goal_angle[arms]] = goal_angles
         d.qvel[self._goal_angle_dof[arms]] = goal_speeds
-        d.qpos[self._goal_lift[arms]] = 0.0
+        if self._goal_lift is not None:
+            d.qpos[self._goal_lift[arms]] = 0.0
 
     def set_actions(self, actions: np.ndarray) -> None:
-        """Hold the torques ``TORQUE_SCALE * actions`` (N, 4) until changed.
+        """Hold the torques ``TORQUE_SCALE * actions`` (N, 4), actions clipped to [-1, 1], until changed.
 
-        Each is a world-frame torque on a segment, about x or y: a site motor
-        whose reference frame is the (world-aligned) shoulder. MuJoCo clips
-        every control to its range [-1, 1].
+        Each is a world-frame torque about x or y on a segment's body (MuJoCo's
+        ``xfrc_applied``): an external torque, like Unity's ``AddTorque``, not a
+        joint motor.
         """
-        self._ctrl[:] = actions
+        torques = TORQUE_SCALE * np.clip(actions, -1.0, 1.0)
+        upper, lower = self._torques
+        upper[:] = torques[:, 0:2]
+        lower[:] = torques[:, 2:4]
 
     def goal_angles(self) -> np.ndarray:
         """Each goal's angle on its circle, radians, (N,)."""
         return self.data.qpos[self._goal_angle]
 
     def set_goal_lifts(self, lifts: np.ndarray) -> None:
-        """Raise each goal by ``lifts`` (N,) above its circle's plane."""
+        """Raise each goal by ``lifts`` (N,) above its circle's plane (needs ``goal_lift``)."""
+        if self._goal_lift is None:
+            raise RuntimeError("this model's goals cannot lift: build it with goal_lift=True")
         self.data.qpos[self._goal_lift] = lifts
 
     def advance(self, gaps: np.ndarray, before_tick: Callable[[], None] | None = None) -> None:
@@ -439,7 +455,7 @@ class ReacherTask:
         if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) \
                 or max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
-        self.physics = ArmPhysics(num_arms, goal_size, gravity)
+        self.physics = ArmPhysics(num_arms, goal_size, gravity, goal_lift=deviation > 0)
         self.num_arms = num_arms
         self.goal_speed = float(goal_speed)
         self.deviation = float(deviation)
@@ -554,7 +570,7 @@ class ReacherEnv(gym.Env):
     ## Action Space
     ``Box(-1, 1, (4,), float32)``; values outside are clipped. Each is a
     world-frame torque of ``150 * a`` on a body (Unity's ``AddTorque``, not a
-    joint motor):
+    joint motor; MuJoCo's ``xfrc_applied``):
 
     | index | meaning                               | unit           |
     |-------|---------------------------------------|----------------|

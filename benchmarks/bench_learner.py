@@ -2,8 +2,9 @@
 
 Side by side in one process, at the same batch size and network sizes:
 
-- ours: ``ReplayBuffer.sample`` (numpy ring buffer, fancy indexing) + ``Agent.learn``
-  (actor gradients only through ``autograd.grad``, fused Adam, fused soft update);
+- ours: ``ReplayBuffer.sample`` (numpy ring buffer, one gather per batch) + ``Agent.learn``
+  (the batch standardised once, gradients through ``autograd.grad``, ``LeanAdam`` (the fused
+  Adam kernel without torch.optim's bookkeeping), a fused soft update);
 - baseline: the course template's way: a deque of namedtuples sampled with
   ``random.sample`` and stacked sample by sample with ``np.vstack``, full backward
   passes, and a Python loop over parameters for the soft update;

@@ -3,7 +3,8 @@
 Trains a fresh agent with the default config (or the N-arm preset) on each
 seed, until the trailing 100-episode mean reaches 30 or the budget runs out,
 evaluates the greedy policy on 100 unseen episodes, prints one line per seed,
-and stores each run in results.json under ``solve/<arms>arm/seed<seed>``.
+and stores each run in results.json under ``solve/<arms>arm/seed<seed>`` (the
+prefix and a label are options, for probes of other settings).
 Run one at a time: the machine's two cores are the budget being measured.
 
     python benchmarks/bench_solve.py --seeds 0 1 2 --arms 1 [--episodes 300]
@@ -40,6 +41,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--label", default="", help="suffix of the results key, for variants")
+    parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
@@ -61,10 +63,11 @@ def main() -> None:
             "wall_minutes": round(result.wall_time / 60, 2),
             "best_mean100": round(max(result.means), 2), "eval_mean": round(float(evaluation.mean()), 2),
             "eval_std": round(float(evaluation.std()), 2), "scores": [round(s, 2) for s in result.scores],
+            "minutes": [round(t / 60, 3) for t in result.times],
             "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
             "overrides": overrides, "config": dataclasses.asdict(cfg),
         }
-        key = f"solve/{args.arms}arm{args.label}/seed{seed}"
+        key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         A.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "
               f"{entry['solved_minutes']} min (ran {len(result.scores)} episodes, {entry['wall_minutes']} min), "

@@ -126,6 +126,78 @@ def test_learn_lowers_critic_loss_on_fixed_batch():
     assert float(last) < float(first)
 
 
+def test_learn_is_the_textbook_ddpg_update():
+    """learn()'s gradients are those of DDPG written plainly, with backward() and clip_grad_norm_.
+
+    (Gradients, not the weights after Adam: Adam's first step moves every weight
+    by +-lr whatever the gradient's size, so rounding noise in a near-zero
+    gradient would flip the sign of a whole step.)
+    """
+    cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.01)  # a clip that bites
+    agent, ref = A.Agent(33, 4, cfg), A.Agent(33, 4, cfg)
+    seen_states = np.random.default_rng(1).normal(2.0, 3.0, (500, 33))
+    for a in (agent, ref):
+        a.obs_stats.update(seen_states)
+        a._sync_normaliser()
+    fill(agent.memory, 1000, np.random.default_rng(0))
+    batch = agent.memory.sample(128)
+    seen = {}
+    for name in ("critic", "actor"):
+        opt = getattr(agent, f"{name}_optimizer")
+        opt.step = lambda grads, name=name, step=opt.step: (seen.setdefault(name, [g.clone() for g in grads]),
+                                                           step(grads))
+    agent.learn(batch)
+    s, a, r, s2, term, _ = batch
+    with torch.no_grad():
+        y = r + cfg.gamma * (1 - term) * ref.critic_target(s2, ref.actor_target(s2))
+    torch.nn.functional.mse_loss(ref.critic(s, a), y).backward()
+    norm = torch.nn.utils.clip_grad_norm_(ref.critic.parameters(), cfg.critic_grad_clip)
+    assert norm > cfg.critic_grad_clip
+    for g, p in zip(seen["critic"], ref.critic.parameters(), strict=True):
+        assert torch.allclose(g, p.grad, rtol=1e-4, atol=1e-9)
+    torch.optim.Adam(ref.critic.parameters(), lr=cfg.lr_critic).step()  # the actor follows the updated critic
+    torch.testing.assert_close(dict(agent.critic.named_parameters()), dict(ref.critic.named_parameters()),
+                               rtol=0, atol=2.5 * cfg.lr_critic)
+    ref.critic.load_state_dict(agent.critic.state_dict())
+    (-ref.critic(s, ref.actor(s)).mean()).backward()
+    for g, p in zip(seen["actor"], ref.actor.parameters(), strict=True):
+        assert torch.allclose(g, p.grad, rtol=1e-4, atol=1e-9)
+    # Both targets moved tau of the way toward the updated networks.
+    fresh = A.Agent(33, 4, cfg)
+    for net in ("actor", "critic"):
+        for t, t0, p in zip(getattr(agent, f"{net}_target").parameters(), getattr(fresh, f"{net}_target").parameters(),
+                            getattr(agent, net).parameters(), strict=True):
+            assert torch.allclose(t, t0 + cfg.tau * (p - t0), atol=1e-7)
+
+
+@pytest.mark.parametrize("weight_decay", [0.0, 0.01])
+def test_lean_adam_is_torch_adam(weight_decay):
+    ours, theirs = Actor(5, 2, 0, 8, 8), Actor(5, 2, 0, 8, 8)
+    lean = A.LeanAdam(ours.parameters(), lr=1e-2, weight_decay=weight_decay)
+    adam = torch.optim.Adam(theirs.parameters(), lr=1e-2, weight_decay=weight_decay, fused=True)
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(5):
+        grads = [torch.randn(p.shape, generator=gen) for p in ours.parameters()]
+        lean.step(grads)
+        for p, g in zip(theirs.parameters(), grads, strict=True):
+            p.grad = g.clone()
+        adam.step()
+    assert all(torch.equal(p, q) for p, q in zip(ours.parameters(), theirs.parameters(), strict=True))
+
+
+def test_clip_grad_norm_is_torchs():
+    gen = torch.Generator().manual_seed(0)
+    grads = [torch.randn(4, 3, generator=gen), torch.randn(7, generator=gen)]
+    params = [torch.zeros_like(g, requires_grad=True) for g in grads]
+    for p, g in zip(params, grads, strict=True):
+        p.grad = g.clone()
+    expected = torch.nn.utils.clip_grad_norm_(params, 0.5, foreach=True)
+    norm = A.clip_grad_norm(grads, 0.5)
+    assert torch.equal(norm, expected)
+    assert all(torch.equal(p.grad, g) for p, g in zip(params, grads, strict=True))
+    assert float(torch.linalg.vector_norm(torch.cat([g.ravel() for g in grads]))) == pytest.approx(0.5, rel=1e-4)
+
+
 def test_soft_update_tau_one_copies_tau_zero_keeps():
     agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
     with torch.no_grad():
@@ -216,6 +288,11 @@ def test_save_load_same_actions(tmp_path):
     assert np.array_equal(fresh.act(s, add_noise=False), agent.act(s, add_noise=False))
     assert torch.equal(fresh.critic.obs_mean, agent.critic.obs_mean)
     assert not list(tmp_path.glob("*.tmp"))  # written to a temporary file, then renamed
+    # learn() standardises every batch with the actor's statistics: load keeps all four networks on them.
+    actor_only = A.Agent(33, 4, A.DDPGConfig(seed=1))
+    actor_only.load(tmp_path / "a.pth")
+    for net in (actor_only.actor_target, actor_only.critic, actor_only.critic_target):
+        assert torch.equal(net.obs_mean, agent.actor.obs_mean) and torch.equal(net.obs_std, agent.actor.obs_std)
 
 
 def test_bad_checkpoints_raise_clear_errors(tmp_path):
@@ -284,11 +361,28 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     assert len(r1.scores) == 12 and r1.scores == r2.scores
     assert r1.solved_episode is None and r1.wall_time > 0
     assert len(r1.means) == 12 and r1.means[-1] == pytest.approx(np.mean(r1.scores))
+    assert len(r1.times) == 12 and np.all(np.diff(r1.times) > 0) and r1.times[-1] == r1.wall_time
     assert (tmp_path / "a" / "checkpoint_actor.pth").exists()
     assert (tmp_path / "a" / "checkpoint_critic.pth").exists()
     assert agent.updates > 0 and agent.t_step == 12 * 60
     fresh = Actor(33, 4, 0, 32, 32)
     A.load_weights(fresh, tmp_path / "a" / "checkpoint_actor.pth")
+
+
+def test_train_keeps_the_best_greedy_policy_on_the_selection_env(tmp_path):
+    env = reacher_env.ReacherEnv(max_episode_steps=60)
+    select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=60)
+    agent = A.Agent(33, 4, tiny_config())
+    result = A.train(env, agent, n_episodes=7, checkpoint_dir=tmp_path, progress=False, select_env=select,
+                     select_every=3, select_seed=123)
+    assert [e for e, _ in result.selection] == [3, 6, 7]  # every 3 episodes, and the last
+    best_episode, best_score = max(result.selection, key=lambda pair: pair[1])
+    assert result.checkpoint_episode == best_episode
+    saved = Actor(33, 4, 0, 32, 32)
+    A.load_weights(saved, tmp_path / "checkpoint_actor.pth")
+    assert A.evaluate(select, saved, 3, seed=123).mean() == pytest.approx(best_score)
+    with pytest.raises(ValueError, match="select_every"):
+        A.train(env, agent, 1, checkpoint_dir=None, progress=False, select_env=select, select_every=0)
 
 
 def test_train_on_vector_env_stores_every_arm():

@@ -53,6 +53,9 @@ def test_report_numbers_match_the_results_file():
     assert f"solved in **{NOTEBOOK_RUN['solved_episode']} episodes**" in REPORT
     assert f"{NOTEBOOK_RUN['solved_minutes']:.1f} minutes" in REPORT
     assert f"**{NOTEBOOK_RUN['eval_mean']:.2f}**" in REPORT
+    assert f"random policy scores {NOTEBOOK_RUN['random_mean']:.2f}" in REPORT
+    assert f"gravity compensation scores {NOTEBOOK_RUN['controller_mean']:.2f}" in REPORT
+    assert f"those of episode {NOTEBOOK_RUN['checkpoint_episode']} " in REPORT
     for key, run in RESULTS.items():
         if key.startswith("solve/"):
             assert f"`{key}`" in REPORT, f"Report.md quotes every recorded run: {key}"
@@ -97,3 +100,19 @@ def test_results_file_records_machine_and_config():
         if key == "notebook" or key.startswith("solve/"):
             assert run["machine"] and run["config"]["seed"] == run["seed"]
             assert np.isfinite(run["wall_minutes"])
+
+
+def test_report_probe_table_matches_the_results_file():
+    """Each probe row quotes the 10-episode means of episodes 41-50, 71-80, 91-100, 111-120 of its run."""
+    rows = re.findall(r"^\| `([^`]+)` \| [^|]+ \| ([\d.]+|-) / ([\d.]+|-) / ([\d.]+|-) / ([\d.]+|-) \|", REPORT, re.M)
+    assert len(rows) >= 5
+    for key, *quoted in rows:
+        run = RESULTS[key]
+        scores = run.get("scores")
+        blocks = ([float(np.mean(scores[i:i + 10])) if len(scores) >= i + 10 else None for i in range(0, 120, 10)]
+                  if scores else run["per10"] + [None] * 12)
+        for text, block in zip(quoted, (blocks[4], blocks[7], blocks[9], blocks[11]), strict=True):
+            if text == "-":
+                assert block is None, (key, text)
+            else:
+                assert block == pytest.approx(float(text), abs=0.006), (key, text, block)

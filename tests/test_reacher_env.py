@@ -49,8 +49,7 @@ def test_documented_constants_match_code():
     assert R.MAX_STEP_REWARD == pytest.approx(0.04) and R.MAX_EPISODE_REWARD == pytest.approx(40)
     m = env.physics.model
     assert m.opt.timestep == pytest.approx(0.02) and R.TICKS_PER_STEP == 4
-    assert np.allclose(np.abs(m.actuator_gear[:, 3:5]).max(axis=1), 150.0)
-    assert np.allclose(m.actuator_ctrlrange, [[-1, 1]] * 4)
+    assert m.nu == 0 and R.TORQUE_SCALE == 150.0  # actions are external torques, not actuators
     # The docstring's numbers.
     doc = R.ReacherEnv.__doc__
     for text in ("radius 8", "(33,)", "(4,)", "1000 steps", "0.01 for every physics tick", "150 * a",
@@ -65,6 +64,23 @@ def test_documented_constants_match_code():
         assert np.allclose(obs[0:3], [0, 0, -4]) and np.allclose(obs[13:16], [0, 0, -10])
         assert np.allclose(obs[3:7], [1, 0, 0, 0]) and np.allclose(obs[16:20], [1, 0, 0, 0])
         assert -1 <= obs[32] <= 1
+
+
+def test_action_is_a_clipped_world_torque_of_150_on_each_segment():
+    env = R.ReacherEnv()
+    env.reset(seed=0)
+    for _ in range(5):  # leave the rest pose, so that the Jacobians are not trivial
+        env.step(np.array([1.0, -0.5, 0.3, 0.8]))
+    ph = env.unwrapped.physics
+    d = ph.data
+    action = np.array([2.0, -0.5, 0.3, -3.0])  # out of range entries are clipped to +-1
+    ph.set_actions(action[None, :])
+    ph.forward()
+    applied = (d.qfrc_smooth - d.qfrc_passive + d.qfrc_bias)[:4]  # hinge torques of the two torques
+    _, rot_upper, rot_lower = ph.jacobians(0)
+    expected = rot_upper.T @ (150.0 * np.array([1.0, -0.5, 0.0])) + rot_lower.T @ (150.0 * np.array([0.3, -1.0, 0.0]))
+    assert np.allclose(applied, expected, atol=1e-9)
+    assert np.abs(expected).max() > 50  # the test is not vacuous
 
 
 def test_goal_moves_goal_speed_degrees_per_tick():
@@ -198,6 +214,16 @@ def test_options_take_effect():
     goal_geom = env.physics.model.geom("goal_geom_0")
     assert goal_geom.size[0] == pytest.approx(1.0)  # goal_size 2 -> radius 1
     assert R.ReacherEnv(gravity=0.0).physics.model.opt.gravity[2] == 0.0
+    # The wobble follows the goal round as it moves; only a wobbling goal has a lift joint.
+    env = R.ReacherEnv(deviation=2.0, deviation_freq=3.0)
+    env.reset(seed=6)
+    for _ in range(30):
+        obs, *_ = env.step(np.zeros(4))
+    theta = math.atan2(obs[26], obs[27])
+    assert obs[32] != 0 and obs[28] == pytest.approx(-1 + 2 * math.cos(3 * theta), abs=1e-5)
+    assert env.physics.model.nv == 6 and R.ReacherEnv().physics.model.nv == 5
+    with pytest.raises(RuntimeError, match="goal_lift"):
+        R.ReacherEnv().physics.set_goal_lifts(np.zeros(1))
 
 
 def test_make_vec_gives_native_vector_env():
