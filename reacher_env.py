@@ -256,6 +256,12 @@ class ArmPhysics:
             assert np.array_equal(start, start[0] + step * np.arange(n)), "unexpected layout"
             return slice(int(start[0]), int(start[0]) + step * n)
 
+        def every(ids_: np.ndarray) -> slice:
+            """The strided slice that ``ids_`` (one per arm, evenly spaced) is, checked."""
+            step = int(ids_[1] - ids_[0]) if n > 1 else 1
+            assert np.array_equal(ids_, ids_[0] + step * np.arange(n)), "unexpected layout"
+            return slice(int(ids_[0]), int(ids_[-1]) + 1, step)
+
         joint, sensor, site = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_SENSOR, mujoco.mjtObj.mjOBJ_SITE
         body = mujoco.mjtObj.mjOBJ_BODY
         # Views into MjData, found by name once, so that a step is a few array copies.
@@ -268,12 +274,6 @@ class ArmPhysics:
         obs = adr(ids(sensor, "upper_arm_pos"), m.sensor_adr, _ARM_SENSOR_SIZE)
         self._obs = d.sensordata[obs].reshape(n, _ARM_SENSOR_SIZE)
         self._gap = d.sensordata[adr(ids(sensor, "touch_gap"), m.sensor_adr, 1)]
-        def every(ids_: np.ndarray) -> slice:
-            """The strided slice that ``ids_`` is, checked."""
-            step = int(ids_[1] - ids_[0]) if n > 1 else 1
-            assert np.array_equal(ids_, ids_[0] + step * np.arange(n)), "unexpected layout"
-            return slice(int(ids_[0]), int(ids_[-1]) + 1, step)
-
         # The torque (x, y) on each segment of each arm: views into xfrc_applied, (N, 2) each.
         self._torques = tuple(d.xfrc_applied[every(ids(body, seg)), 3:5] for seg in _SEGMENTS)
         self._hand_site = ids(site, "hand")
