@@ -256,12 +256,6 @@ class ArmPhysics:
             assert np.array_equal(start, start[0] + step * np.arange(n)), "unexpected layout"
             return slice(int(start[0]), int(start[0]) + step * n)
 
-        def every(ids_: np.ndarray) -> slice:
-            """The strided slice that ``ids_`` (one per arm, evenly spaced) is, checked."""
-            step = int(ids_[1] - ids_[0]) if n > 1 else 1
-            assert np.array_equal(ids_, ids_[0] + step * np.arange(n)), "unexpected layout"
-            return slice(int(ids_[0]), int(ids_[-1]) + 1, step)
-
         joint, sensor, site = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_SENSOR, mujoco.mjtObj.mjOBJ_SITE
         body = mujoco.mjtObj.mjOBJ_BODY
         # Views into MjData, found by name once, so that a step is a few array copies.
@@ -274,8 +268,14 @@ class ArmPhysics:
         obs = adr(ids(sensor, "upper_arm_pos"), m.sensor_adr, _ARM_SENSOR_SIZE)
         self._obs = d.sensordata[obs].reshape(n, _ARM_SENSOR_SIZE)
         self._gap = d.sensordata[adr(ids(sensor, "touch_gap"), m.sensor_adr, 1)]
-        # The torque (x, y) on each segment of each arm: views into xfrc_applied, (N, 2) each.
-        self._torques = tuple(d.xfrc_applied[every(ids(body, seg)), 3:5] for seg in _SEGMENTS)
+        # Where each action entry goes: (N, 4) indices into the flat xfrc_applied
+        # (6 numbers a body: force, then torque), to the torques about x and y of
+        # the upper arm, then the lower arm. A fancy index beats a strided view here.
+        self._xfrc = d.xfrc_applied.reshape(-1)
+        assert np.shares_memory(self._xfrc, d.xfrc_applied)
+        torque_rows = np.stack([ids(body, seg) for seg in _SEGMENTS], axis=1)  # (N, 2)
+        self._torque_index = (6 * torque_rows[:, :, None] + np.array([3, 4])).reshape(n, 4)
+        self._torque_index_list = self._torque_index.ravel().tolist()
         self._hand_site = ids(site, "hand")
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
@@ -293,8 +293,7 @@ class ArmPhysics:
         dofs = (self._arm_dofs.start + 4 * arms[:, None] + np.arange(4)).ravel()
         d.qpos[dofs] = 0.0  # the arm's hinges are all 0 when it hangs straight down
         d.qvel[dofs] = 0.0
-        for torque in self._torques:
-            torque[arms] = 0.0
+        self._xfrc[self._torque_index[arms]] = 0.0
         d.qpos[self._goal_angle[arms]] = goal_angles
         d.qvel[self._goal_angle_dof[arms]] = goal_speeds
         if self._goal_lift is not None:
@@ -307,10 +306,12 @@ class ArmPhysics:
         ``xfrc_applied``): an external torque, like Unity's ``AddTorque``, not a
         joint motor.
         """
-        torques = TORQUE_SCALE * np.clip(actions, -1.0, 1.0)
-        upper, lower = self._torques
-        upper[:] = torques[:, 0:2]
-        lower[:] = torques[:, 2:4]
+        if self.num_arms > 1:
+            self._xfrc[self._torque_index] = actions.clip(-1.0, 1.0) * TORQUE_SCALE
+            return
+        # One arm: Python floats beat numpy calls here (see advance).
+        for i, a in zip(self._torque_index_list, actions.ravel().tolist(), strict=True):
+            self._xfrc[i] = TORQUE_SCALE * min(max(a, -1.0), 1.0)
 
     def goal_angles(self) -> np.ndarray:
         """Each goal's angle on its circle, radians, (N,)."""
@@ -322,37 +323,56 @@ class ArmPhysics:
             raise RuntimeError("this model's goals cannot lift: build it with goal_lift=True")
         self.data.qpos[self._goal_lift] = lifts
 
-    def advance(self, gaps: np.ndarray, before_tick: Callable[[], None] | None = None) -> None:
-        """Run ``len(gaps)`` ticks, recording after each the hand-goal gaps, then evaluate the model.
+    def advance(self, ticks: int, before_tick: Callable[[], None] | None = None) -> np.ndarray:
+        """Run ``ticks`` ticks with the torques held; count, per arm, the ticks after which the hand touches its goal.
 
-        ``mj_step`` evaluates the model (sensors included) at the current state,
-        then integrates; so the gaps after tick k are read during tick k+1, and
-        the last ones by a final forward pass, which also brings the observation
-        sensors up to date.
+        The data is kept evaluated at the current state (positions, velocities
+        and sensors: MuJoCo's ``mj_step1``) between calls, so a tick is the
+        second half of ``mj_step`` (forces, accelerations, integration) at the
+        old state, the speed clamp, then the first half at the new state. This
+        is ``mj_step`` exactly, with no extra ``mj_forward`` to bring the
+        observation sensors up to date at the end. Whoever writes the state
+        directly (as :meth:`reset` does) must call :meth:`forward` afterwards.
+
+        As PhysX clamps a body's angular speed after each tick, each hinge's
+        speed is clamped to +-MAX_JOINT_SPEED. Without a bound, the
+        velocity-product (Coriolis) forces that the integrator treats
+        explicitly make the arm blow up under bang-bang torques at this tick.
 
         Args:
-            gaps: (ticks, N) array that receives :meth:`touch_gaps` after each tick.
+            ticks: Number of physics ticks.
             before_tick: Called after each tick, before its state is evaluated
                 (to move the goals' wobble).
+
+        Returns:
+            (N,) int: the ticks after which each hand touched its goal.
         """
         m, d, v, gap = self.model, self.data, self._arm_qvel, self._gap
-        step = mujoco.mj_step
-        # As PhysX clamps a body's angular speed after each tick, clamp each hinge's.
-        # Without a bound, the velocity-product (Coriolis) forces that the integrator
-        # treats explicitly make the arm blow up under bang-bang torques at this tick.
+        integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
         lo, hi = -MAX_JOINT_SPEED, MAX_JOINT_SPEED
-        step(m, d)
-        v.clip(lo, hi, out=v)
-        for k in range(len(gaps) - 1):
+        if self.num_arms > 1:
+            gaps = np.empty((ticks, self.num_arms))
+            for k in range(ticks):
+                integrate(m, d)
+                v.clip(lo, hi, out=v)
+                if before_tick is not None:
+                    before_tick()
+                evaluate(m, d)
+                gaps[k] = gap
+            return (gaps < 0.0).sum(axis=0)
+        # One arm: the same in Python floats, as each numpy call's fixed cost
+        # (about 0.5 us) is a quarter of a tick. The clamp rarely binds.
+        touching = 0
+        for _ in range(ticks):
+            integrate(m, d)
+            speeds = v.tolist()
+            if max(speeds) > hi or min(speeds) < lo:
+                v.clip(lo, hi, out=v)
             if before_tick is not None:
                 before_tick()
-            step(m, d)
-            v.clip(lo, hi, out=v)
-            gaps[k] = gap
-        if before_tick is not None:
-            before_tick()
-        mujoco.mj_forward(m, d)
-        gaps[-1] = gap
+            evaluate(m, d)
+            touching += gap.item() < 0.0
+        return np.array([touching])
 
     def forward(self) -> None:
         """Evaluate the model at the current state (positions, velocities, sensors)."""
@@ -462,44 +482,44 @@ class ReacherTask:
         self.deviation_freq = float(deviation_freq)
         self.max_episode_steps = max_episode_steps
         self.goal_step = np.zeros(num_arms)  # each goal's change of angle per tick, degrees
-        self.elapsed = np.zeros(num_arms, dtype=np.int64)  # env steps this episode
-        self._gaps = np.zeros((TICKS_PER_STEP, num_arms))
+        self.elapsed = 0  # env steps this episode (all arms start together)
 
-    def reset(self, rngs: list[np.random.Generator], arms: np.ndarray | None = None) -> np.ndarray:
-        """Start a new episode for ``arms`` (default: all); return every arm's observation (N, 33).
+    def reset(self, rngs: list[np.random.Generator]) -> np.ndarray:
+        """Start a new episode for every arm; return their observations (N, 33).
+
+        All arms start together, and (the time limit being the only end) end together.
 
         Args:
-            rngs: One generator per arm reset, in the order of ``arms``.
-            arms: Indices of the arms to reset.
+            rngs: One generator per arm, in arm order.
         """
-        idx = np.arange(self.num_arms) if arms is None else np.asarray(arms)
-        if len(rngs) != len(idx):
-            raise ValueError(f"need one generator per arm reset ({len(idx)}), got {len(rngs)}")
+        if len(rngs) != self.num_arms:
+            raise ValueError(f"need one generator per arm ({self.num_arms}), got {len(rngs)}")
         # Unity: goalDegree = Random.Range(0, 360) (an int); goalSpeed = Random.Range(-1f, 1f).
         degrees = np.array([float(rng.integers(0, 360)) for rng in rngs])
-        self.goal_step[idx] = self.goal_speed * np.array([rng.uniform(-1.0, 1.0) for rng in rngs])
-        self.elapsed[idx] = 0
-        self.physics.reset(idx, np.radians(degrees), np.radians(self.goal_step[idx]) / TICK)
+        self.goal_step[:] = self.goal_speed * np.array([rng.uniform(-1.0, 1.0) for rng in rngs])
+        self.elapsed = 0
+        self.physics.reset(np.arange(self.num_arms), np.radians(degrees), np.radians(self.goal_step) / TICK)
         if self.deviation:
             self._lift_goals()
         self.physics.forward()
         return self._observe()
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """Advance every arm one env step (``TICKS_PER_STEP`` ticks, the action held).
 
         Args:
             actions: (N, 4), already checked to be finite; clipped to [-1, 1].
 
         Returns:
-            observations (N, 33) float32, rewards (N,) float64, truncated (N,) bool.
+            observations (N, 33) float32, rewards (N,) float64, and whether the
+            time limit truncated the episode (of every arm).
         """
         self.physics.set_actions(actions)
         # Unity moves the goal, runs a physics tick, then tests the trigger. Here
         # the goal moves with the physics (its turntable), and the touch test of
         # each tick is a distance sensor.
-        self.physics.advance(self._gaps, self._lift_goals if self.deviation else None)
-        rewards = REWARD_PER_TICK * (self._gaps < 0.0).sum(axis=0)  # ticks touching, per arm
+        touching = self.physics.advance(TICKS_PER_STEP, self._lift_goals if self.deviation else None)
+        rewards = REWARD_PER_TICK * touching
         self.elapsed += 1
         return self._observe(), rewards, self.elapsed >= self.max_episode_steps
 
@@ -520,7 +540,9 @@ def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     a = np.asarray(actions, dtype=np.float64)
     if a.shape != shape:
         raise ValueError(f"action must have shape {shape}, got {a.shape}")
-    if not math.isfinite(a.sum()):  # fast path: a finite sum means every entry is finite
+    # Fast path: a finite sum means every entry is finite (a Python sum of a
+    # handful of floats is a third of the cost of a numpy one).
+    if not math.isfinite(sum(a.ravel().tolist())):
         bad = ~np.isfinite(a)
         if not bad.any():
             return a  # the sum overflowed, the entries are fine
@@ -680,7 +702,7 @@ class ReacherEnv(gym.Env):
             raise RuntimeError("step() called before reset(): call env.reset() first")
         a = _check_actions(action, (ACTION_SIZE,))
         obs, rewards, truncated = self.task.step(a[None, :])
-        return obs[0], float(rewards[0]), False, bool(truncated[0]), {}
+        return obs[0], float(rewards[0]), False, truncated, {}
 
     def render(self) -> np.ndarray | None:
         """An RGB frame (height, width, 3) uint8 from the overview camera, or None without rgb_array."""
@@ -779,9 +801,8 @@ class ReacherVectorEnv(VectorEnv):
             obs, _ = self.reset()
             return obs, np.zeros(self.num_envs), no, no.copy(), {}
         obs, rewards, truncated = self.task.step(a)
-        self._needs_reset = bool(truncated.all())
-        terminated = no
-        return obs, rewards, terminated, truncated, {}
+        self._needs_reset = truncated
+        return obs, rewards, no, np.full(self.num_envs, truncated), {}
 
     def render(self) -> np.ndarray | None:
         """An RGB frame (height, width, 3) uint8 from the overview camera, or None without rgb_array."""

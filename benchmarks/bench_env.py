@@ -4,7 +4,7 @@ Prints steps per second of the single env (through ``gym.make``, wrappers and
 all, like Reacher-v5), arm-steps per second of the 20-arm vector env, and the
 ratios against Reacher-v5. Targets: single >= 1.5x, vector >= 5x per arm-step.
 
-    python benchmarks/bench_env.py [--steps 20000] [--repeats 5]
+    python benchmarks/bench_env.py [--steps 20000] [--repeats 10]
 """
 
 from __future__ import annotations
@@ -23,36 +23,45 @@ import numpy as np  # noqa: E402
 import reacher_env  # noqa: E402
 
 
-def steps_per_second(env: gym.Env | gym.vector.VectorEnv, steps: int, repeats: int, seed: int = 0) -> float:
-    """Best-of-``repeats`` env steps per second under uniformly random actions (drawn beforehand)."""
-    rng = np.random.default_rng(seed)
-    shape = env.action_space.shape
-    actions = rng.uniform(-1, 1, (steps, *shape)).astype(np.float32)
-    best = 0.0
-    for r in range(repeats):
-        env.reset(seed=seed + r)
-        t0 = time.perf_counter()
-        for a in actions:
-            _, _, terminated, truncated, _ = env.step(a)
-            if np.any(terminated) or np.any(truncated):
-                env.reset()
-        best = max(best, steps / (time.perf_counter() - t0))
-    return best
+def timed_steps(env: gym.Env | gym.vector.VectorEnv, actions: np.ndarray, seed: int) -> float:
+    """Env steps per second over ``actions`` (one row a step), resetting at each episode end."""
+    # A single env returns Python bools: testing them with np.any would cost
+    # more (about 1.5 us each) than some of the work being measured.
+    done = np.any if isinstance(env, gym.vector.VectorEnv) else bool
+    env.reset(seed=seed)
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if done(terminated) or done(truncated):
+            env.reset()
+    return len(actions) / (time.perf_counter() - t0)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000)
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--arms", type=int, default=20)
     args = parser.parse_args()
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, MuJoCo {reacher_env.mujoco.__version__}")
-    v5 = steps_per_second(gym.make("Reacher-v5"), args.steps, args.repeats)
-    single = steps_per_second(gym.make(reacher_env.ENV_ID), args.steps, args.repeats)
-    vec_env = gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point")
-    vec = steps_per_second(vec_env, max(args.steps // args.arms, 200), args.repeats) * args.arms
+    envs = {
+        "v5": (gym.make("Reacher-v5"), args.steps),
+        "single": (gym.make(reacher_env.ENV_ID), args.steps),
+        "vec": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point"),
+                max(args.steps // args.arms, 200)),
+    }
+    rng = np.random.default_rng(0)
+    actions = {name: rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
+               for name, (env, steps) in envs.items()}
+    # Best of the repeats, taken in turns (v5, ours, vector, v5, ...), so that a
+    # burst of load on this shared machine hits every contender alike.
+    best = dict.fromkeys(envs, 0.0)
+    for r in range(args.repeats):
+        for name, (env, _) in envs.items():
+            best[name] = max(best[name], timed_steps(env, actions[name], seed=r))
+    v5, single, vec = best["v5"], best["single"], best["vec"] * args.arms
     print(f"Reacher-v5 (2 ticks/step)        {v5:10,.0f} steps/s")
     print(f"{reacher_env.ENV_ID} (4 ticks/step) {single:10,.0f} steps/s   ratio {single / v5:5.2f}x (target 1.5x)")
     print(f"{args.arms}-arm vector env             {vec:10,.0f} arm-steps/s ratio {vec / v5:5.2f}x (target 5x)")

@@ -258,6 +258,27 @@ def test_vector_arm_matches_single_env():
     assert np.allclose(obs_v[:, 29:32], [0, 0, -13], atol=1e-6)
 
 
+def test_speed_clamp_binds_alike_for_one_arm_and_many():
+    """The one-arm env clamps in Python floats, the vector env in numpy: same physics."""
+    single, envs = R.ReacherEnv(), R.ReacherVectorEnv(num_envs=2)
+    single.reset(seed=3)
+    envs.reset(seed=3)
+    rng = np.random.default_rng(2)
+    at_limit = 0
+    for t in range(200):
+        if t % 10 == 0:
+            action = rng.choice([-1.0, 1.0], 4)  # bang-bang drives the hinges to the limit
+        obs, reward, *_ = single.step(action)
+        obs_v, rewards_v, *_ = envs.step(np.stack([action, -action]))
+        np.testing.assert_allclose(obs_v[0], obs, rtol=0, atol=1e-5)
+        assert rewards_v[0] == reward
+        speeds = single.physics.data.qvel[:4]
+        assert np.abs(speeds).max() <= R.MAX_JOINT_SPEED
+        assert np.abs(envs.physics.data.qvel[:8]).max() <= R.MAX_JOINT_SPEED
+        at_limit += np.abs(speeds).max() == R.MAX_JOINT_SPEED
+    assert at_limit > 20  # the clamp did bind
+
+
 def test_vector_bad_actions():
     envs = R.ReacherVectorEnv(num_envs=2)
     with pytest.raises(RuntimeError, match="reset"):
