@@ -66,6 +66,7 @@ def main() -> None:
             "minutes": [round(t / 60, 3) for t in result.times],
             "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
             "overrides": overrides, "config": dataclasses.asdict(cfg),
+            "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
         }
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         A.save_result(args.results, key, entry)
