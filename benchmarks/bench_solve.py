@@ -42,6 +42,8 @@ def main() -> None:
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--label", default="", help="suffix of the results key, for variants")
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
+    parser.add_argument("--checkpoint-dir", default=None,
+                        help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
@@ -54,7 +56,11 @@ def main() -> None:
         cfg = dataclasses.replace(base, seed=seed, **overrides)
         env = make_env(args.arms)
         agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms)
-        result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=False)
+        checkpoint_dir = None
+        if args.checkpoint_dir is not None:
+            checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
+            os.makedirs(checkpoint_dir, exist_ok=True)
+        result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=False)
         evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)
         entry = {
             "seed": seed, "arms": args.arms, "episodes_run": len(result.scores),
