@@ -281,23 +281,22 @@ class ArmPhysics:
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
         self._renderer: mujoco.Renderer | None = None
 
-    def reset(self, arms: np.ndarray, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
-        """Put ``arms`` at rest, hanging straight down, and start their goals.
+    def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
+        """Put every arm at rest, hanging straight down, and start the goals.
 
         Args:
-            arms: Indices of the arms to reset, (K,).
-            goal_angles: Each goal's starting angle, radians, (K,).
-            goal_speeds: Each goal's angular speed, rad/s, (K,).
+            goal_angles: Each goal's starting angle, radians, (N,).
+            goal_speeds: Each goal's angular speed, rad/s, (N,).
         """
         d = self.data
-        dofs = (self._arm_dofs.start + 4 * arms[:, None] + np.arange(4)).ravel()
-        d.qpos[dofs] = 0.0  # the arm's hinges are all 0 when it hangs straight down
-        d.qvel[dofs] = 0.0
-        self._xfrc[self._torque_index[arms]] = 0.0
-        d.qpos[self._goal_angle[arms]] = goal_angles
-        d.qvel[self._goal_angle_dof[arms]] = goal_speeds
+        # The arms' hinges come first, one qpos and one dof each: all 0 when hanging straight down.
+        d.qpos[self._arm_dofs] = 0.0
+        d.qvel[self._arm_dofs] = 0.0
+        self._xfrc[self._torque_index] = 0.0
+        d.qpos[self._goal_angle] = goal_angles
+        d.qvel[self._goal_angle_dof] = goal_speeds
         if self._goal_lift is not None:
-            d.qpos[self._goal_lift[arms]] = 0.0
+            d.qpos[self._goal_lift] = 0.0
 
     def set_actions(self, actions: np.ndarray) -> None:
         """Hold the torques ``TORQUE_SCALE * actions`` (N, 4), actions clipped to [-1, 1], until changed.
@@ -498,7 +497,7 @@ class ReacherTask:
         degrees = np.array([float(rng.integers(0, 360)) for rng in rngs])
         self.goal_step[:] = self.goal_speed * np.array([rng.uniform(-1.0, 1.0) for rng in rngs])
         self.elapsed = 0
-        self.physics.reset(np.arange(self.num_arms), np.radians(degrees), np.radians(self.goal_step) / TICK)
+        self.physics.reset(np.radians(degrees), np.radians(self.goal_step) / TICK)
         if self.deviation:
             self._lift_goals()
         self.physics.forward()
