@@ -7,7 +7,7 @@ exploration noise), judged by the same rule as ours: the first episode whose
 trailing 100-episode mean is at least 30. Each run is stored in results.json
 under ``sb3/<algo>/seed<seed>``.
 
-    python benchmarks/bench_sb3.py --algos TD3 DDPG --episodes 150 --minutes 12
+    python benchmarks/bench_sb3.py --algos TD3 DDPG --episodes 150 --minutes 30
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algos", nargs="+", default=["TD3", "DDPG"])
     parser.add_argument("--episodes", type=int, default=150)
-    parser.add_argument("--minutes", type=float, default=12.0, help="wall-time limit per algorithm")
+    parser.add_argument("--minutes", type=float, default=30.0, help="wall-time limit per algorithm")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
@@ -48,13 +48,17 @@ def main() -> None:
             super().__init__()
             self.limit_s, self.start = limit_s, time.perf_counter()
             self.solved_time: float | None = None
+            self.times: list[float] = []  # wall seconds at the end of each episode
 
         def _on_step(self) -> bool:
+            now = time.perf_counter() - self.start
             scores = self.training_env.envs[0].get_episode_rewards()
-            if self.solved_time is None and A.solved_at(scores) is not None:
-                self.solved_time = time.perf_counter() - self.start
-                return False
-            return time.perf_counter() - self.start < self.limit_s
+            if len(scores) > len(self.times):  # an episode ended: judge it (once, not every step)
+                self.times.append(now)
+                if A.solved_at(scores) is not None:
+                    self.solved_time = now
+                    return False
+            return now < self.limit_s
 
     for name in args.algos:
         env = Monitor(gym.make(reacher_env.ENV_ID))
@@ -71,7 +75,8 @@ def main() -> None:
                  if stop.solved_time else None, "wall_minutes": round(wall / 60, 2),
                  "best_mean100": round(max(means), 2) if means else None,
                  "last10_mean": round(sum(scores[-10:]) / max(1, len(scores[-10:])), 2),
-                 "scores": [round(s, 2) for s in scores], "machine": A.machine_info(),
+                 "scores": [round(s, 2) for s in scores], "minutes": [round(t / 60, 3) for t in stop.times],
+                 "machine": A.machine_info(), "command": " ".join(["python benchmarks/bench_sb3.py", *sys.argv[1:]]),
                  "date": datetime.date.today().isoformat(), "defaults": True}
         A.save_result(args.results, f"sb3/{name}/seed{args.seed}", entry)
         print(f"SB3 {name}: {len(scores)} episodes in {wall / 60:.1f} min, solved at {solved}, "

@@ -116,3 +116,17 @@ def test_report_probe_table_matches_the_results_file():
                 assert block is None, (key, text)
             else:
                 assert block == pytest.approx(float(text), abs=0.006), (key, text, block)
+
+
+def test_report_sb3_table_matches_the_results_file():
+    """Each SB3 row quotes its run's minutes, 10-episode means of episodes 41-50 / 91-100 / 141-150, trailing mean."""
+    rows = re.findall(r"^\| `(sb3/[^`]+)` \| ([\d.]+) \| ([\d.]+) / ([\d.]+) / ([\d.]+) \| ([\d.]+) \|", REPORT, re.M)
+    assert len(rows) == 2
+    for key, minutes, *quoted in rows:
+        run = RESULTS[key]
+        scores = run["scores"]
+        assert float(minutes) == pytest.approx(run["wall_minutes"], abs=0.06)
+        expected = [np.mean(scores[40:50]), np.mean(scores[90:100]), np.mean(scores[140:150]),
+                    np.mean(scores[-100:])]
+        for text, value in zip(quoted, expected, strict=True):
+            assert float(text) == pytest.approx(value, abs=0.006), (key, text, value)
