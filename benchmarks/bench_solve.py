@@ -21,11 +21,31 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import gymnasium as gym  # noqa: E402
+import torch  # noqa: E402
 
 import agent as A  # noqa: E402
+import model  # noqa: E402
 import reacher_env  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+class InputActionCritic(model.Critic):
+    """A probe, not the project's critic: the action joins the state at the input, as in SB3's critic.
+
+    Same sizes and initialisation as :class:`model.Critic`; only where the action enters differs.
+    """
+
+    def __init__(self, state_size: int, action_size: int, seed: int,
+                 fcs1_units: int = 256, fc2_units: int = 128) -> None:
+        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units)
+        self.fcs1 = model._linear(state_size + action_size, fcs1_units)
+        self.fc2 = model._linear(fcs1_units, fc2_units)
+        model.init_layers([self.fcs1, self.fc2], self.fc3, seed)
+
+    def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        x = torch.relu(self.fcs1(torch.cat((z, action), dim=-1)))
+        return self.fc3(torch.relu(self.fc2(x)))
 
 
 def make_env(arms: int) -> gym.Env | gym.vector.VectorEnv:
@@ -44,9 +64,13 @@ def main() -> None:
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
     parser.add_argument("--checkpoint-dir", default=None,
                         help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
+    parser.add_argument("--critic", choices=["paper", "action-at-input"], default="paper",
+                        help="probe: where the action enters the critic (paper: at the second layer)")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
+    if args.critic == "action-at-input":
+        A.Critic = InputActionCritic  # the Agent builds its critic and target from this name
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)
@@ -71,7 +95,7 @@ def main() -> None:
             "eval_std": round(float(evaluation.std()), 2), "scores": [round(s, 2) for s in result.scores],
             "minutes": [round(t / 60, 3) for t in result.times],
             "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
-            "overrides": overrides, "config": dataclasses.asdict(cfg),
+            "overrides": overrides, "config": dataclasses.asdict(cfg), "critic": args.critic,
             "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
         }
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
