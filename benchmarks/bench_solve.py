@@ -66,11 +66,15 @@ def main() -> None:
                         help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
     parser.add_argument("--critic", choices=["paper", "action-at-input"], default="paper",
                         help="probe: where the action enters the critic (paper: at the second layer)")
+    parser.add_argument("--final-init", type=float, default=None,
+                        help=f"probe: half-width of the last layers' uniform init (the paper's: {model.FINAL_INIT})")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
     if args.critic == "action-at-input":
         A.Critic = InputActionCritic  # the Agent builds its critic and target from this name
+    if args.final_init is not None:
+        model.FINAL_INIT = args.final_init  # init_layers reads it at each network's construction
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)
@@ -96,6 +100,7 @@ def main() -> None:
             "minutes": [round(t / 60, 3) for t in result.times],
             "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
             "overrides": overrides, "config": dataclasses.asdict(cfg), "critic": args.critic,
+            "final_init": model.FINAL_INIT,
             "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
         }
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
