@@ -4,7 +4,8 @@ Works with any Gymnasium env with a Box observation (S,) and a Box action (A,)
 in [-1, 1], or any Gymnasium vector env of such envs. Pieces:
 
 - :class:`DDPGConfig`: every hyperparameter, printable as a Markdown table.
-- :class:`ReplayBuffer`: a preallocated numpy ring buffer.
+- :class:`ReplayBuffer`: a preallocated numpy ring buffer; it can hand a share of each
+  batch to a goal-relabelling function (``DDPGConfig.relabel_share``, off by default).
 - :class:`OUNoise`: Ornstein-Uhlenbeck exploration noise, one process per arm.
 - :class:`Agent`: act, store and learn, save and load.
 - :func:`train` and :func:`evaluate`: the loops the notebook calls.
@@ -76,6 +77,8 @@ class DDPGConfig:
     """Largest L2 norm of the critic's gradient (0 disables clipping)."""
     normalize_obs: bool = True
     """Standardise observations with a running mean and std of those seen."""
+    relabel_share: float = 0.0
+    """Share of each batch given fresh goals by the agent's ``relabel`` function (0: none, the paper's DDPG)."""
     actor_units: tuple[int, int] = (256, 128)
     """Hidden layer sizes of the actor."""
     critic_units: tuple[int, int] = (256, 128)
@@ -101,6 +104,11 @@ class DDPGConfig:
         for name in ("weight_decay", "ou_theta", "ou_sigma", "ou_sigma_min", "critic_grad_clip", "warmup"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.relabel_share <= 1.0:
+            raise ValueError(f"relabel_share must be in [0, 1], got {self.relabel_share!r}")
+        if self.relabel_share > 0 and self.n_step > 1:
+            raise ValueError("relabel_share > 0 needs n_step 1: a relabelled goal changes one step's reward, "
+                             f"not an n-step sum (got n_step {self.n_step})")
         if self.batch_size > self.buffer_size:
             raise ValueError(f"batch_size ({self.batch_size}) must not exceed buffer_size "
                              f"({self.buffer_size})")
@@ -202,6 +210,10 @@ def clip_grad_norm(grads: tuple[torch.Tensor, ...] | list[torch.Tensor], max_nor
     return total
 
 
+Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray]
+"""``relabel(states, next_states, rng) -> rewards``: new goals written in place, their rewards returned."""
+
+
 class ReplayBuffer:
     """A preallocated ring buffer of transitions, sampled uniformly.
 
@@ -263,18 +275,49 @@ class ReplayBuffer:
         self.pos = int((self.pos + n) % self.capacity)
         self.size = min(self.size + n, self.capacity)
 
-    def sample(self, batch_size: int) -> tuple[torch.Tensor, ...]:
-        """Draw ``batch_size`` transitions with replacement.
+    def sample(self, batch_size: int, relabel: Relabel | None = None,
+               share: float = 0.0) -> tuple[torch.Tensor, ...]:
+        """Draw ``batch_size`` transitions with replacement: :meth:`sample_batches` with one batch."""
+        return self.sample_batches(1, batch_size, relabel, share)[0]
+
+    def sample_batches(self, n_batches: int, batch_size: int, relabel: Relabel | None = None,
+                       share: float = 0.0) -> list[tuple[torch.Tensor, ...]]:
+        """Draw ``n_batches`` batches of ``batch_size`` transitions with replacement, in one go.
+
+        One gather, one relabelling call and one copy to the device serve a
+        whole learning phase: numpy's fixed cost per call (microseconds) is
+        paid once, not once per update. The transitions drawn are those of
+        ``n_batches`` calls of :meth:`sample` without relabelling, in order.
+
+        Args:
+            n_batches: Batches to draw.
+            batch_size: Transitions per batch.
+            relabel: Called once as ``relabel(states, next_states, rng)`` on the
+                first ``round(share * batch_size)`` rows of every batch (copies,
+                not the stored rows), with this buffer's generator: it rewrites
+                their goals in place and returns their new rewards.
+            share: Share of each batch passed to ``relabel``.
 
         Returns:
-            states (B, S), actions (B, A), rewards (B, 1), next_states (B, S),
-            terminals (B, 1), horizons (B, 1): float32 tensors on the buffer's device.
+            One tuple per batch of states (B, S), actions (B, A), rewards (B, 1),
+            next_states (B, S), terminals (B, 1), horizons (B, 1): float32
+            tensors on the buffer's device.
         """
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        idx = self.rng.integers(0, self.size, size=batch_size)
-        rows = torch.from_numpy(self._table[idx]).to(self.device)  # (B, 2S + A + 3)
-        return tuple(rows[:, c] for c in self._columns)  # views, no further copies
+        if not 0.0 <= share <= 1.0:
+            raise ValueError(f"share must be in [0, 1], got {share!r}")
+        idx = self.rng.integers(0, self.size, size=n_batches * batch_size)
+        # (batches, B, 2S + A + 3), a copy: relabelling leaves the buffer as it was.
+        rows = self._table[idx].reshape(n_batches, batch_size, -1)
+        k = round(share * batch_size) if relabel is not None else 0
+        if k > 0:
+            head = rows[:, :k].reshape(n_batches * k, -1)  # each batch's first k rows
+            states, rewards, next_states = (head[:, self._columns[i]] for i in (0, 2, 3))  # views of head
+            rewards[:, 0] = relabel(states, next_states, self.rng)
+            rows[:, :k] = head.reshape(n_batches, k, -1)
+        table = torch.from_numpy(rows).to(self.device)
+        return [tuple(batch[:, c] for c in self._columns) for batch in table]  # views, no further copies
 
 
 class OUNoise:
@@ -342,11 +385,18 @@ class Agent:
         device: Where the networks live; pick it once, e.g. with :func:`default_device`.
         num_arms: Arms acting at once (1 for a single env, N for a vector env):
             sets the shape of the OU noise.
+        relabel: Gives sampled transitions fresh goals (see :meth:`ReplayBuffer.sample_batches`);
+            used on ``config.relabel_share`` of each batch, e.g.
+            ``reacher_env.relabel_goals``. Needed when that share is above 0.
     """
 
     def __init__(self, state_size: int, action_size: int, config: DDPGConfig | None = None,
-                 device: torch.device | str = "cpu", num_arms: int = 1) -> None:
+                 device: torch.device | str = "cpu", num_arms: int = 1, relabel: Relabel | None = None) -> None:
         self.config = cfg = config or DDPGConfig()
+        if cfg.relabel_share > 0 and relabel is None:
+            raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: "
+                             "pass Agent(..., relabel=reacher_env.relabel_goals), or set relabel_share=0")
+        self.relabel = relabel if cfg.relabel_share > 0 else None
         self.state_size, self.action_size = state_size, action_size
         self.device = torch.device(device)
         self.num_arms = num_arms
@@ -416,8 +466,12 @@ class Agent:
         if self.t_step % cfg.learn_every == 0 and len(self.memory) >= max(cfg.batch_size, cfg.warmup):
             if cfg.normalize_obs:
                 self._sync_normaliser()
-            for _ in range(cfg.learn_updates):
-                self.learn(self.memory.sample(cfg.batch_size))
+            # The phase's batches are all drawn before its first update: no transition arrives
+            # in between, so they come from the same buffer as draws before each update would
+            # (and, without relabelling, are exactly those draws).
+            for batch in self.memory.sample_batches(cfg.learn_updates, cfg.batch_size, self.relabel,
+                                                    cfg.relabel_share):
+                self.learn(batch)
 
     def _store(self, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
                next_states: np.ndarray, terminals: np.ndarray) -> None:

@@ -20,6 +20,11 @@ draws, the reward, the time limit) for N arms; the two Gymnasium classes only
 adapt that to the single-env and vector-env APIs, so arm i of a vector env is,
 by construction, the same computation as a single env.
 
+Two functions work on observations alone: :func:`step_rewards` recomputes a
+step's reward from its two observations, and :func:`relabel_goals` gives
+stored steps fresh goals, with the rewards they would have paid (for the
+agent's optional goal relabelling, ``agent.DDPGConfig.relabel_share``).
+
 This module needs MuJoCo, Gymnasium and NumPy; it does not import torch.
 """
 
@@ -532,6 +537,96 @@ class ReacherTask:
         obs[:, :_ARM_SENSOR_SIZE] = self.physics.arm_sensors()
         obs[:, _ARM_SENSOR_SIZE] = self.goal_step
         return obs
+
+
+# --- Rewards from observations alone, and goal relabelling --------------------------
+# Observation columns used below (see ReacherEnv's table).
+_LOWER_POS, _LOWER_ANGVEL, _LOWER_VEL = slice(13, 16), slice(20, 23), slice(23, 26)
+_GOAL_POS, _HAND_POS, _GOAL_SPEED = slice(26, 29), slice(29, 32), 32
+_TICKS = np.arange(1, TICKS_PER_STEP + 1)[:, None]  # (ticks, 1): 1, 2, 3, 4
+_F = _TICKS[:, :, None] / TICKS_PER_STEP  # (ticks, 1, 1): how far through the step each tick ends
+# Cubic Hermite basis at those points: weights of the start position, start velocity, end position, end velocity.
+_HERMITE_BASIS = np.stack([2 * _F**3 - 3 * _F**2 + 1, _F**3 - 2 * _F**2 + _F, 3 * _F**2 - 2 * _F**3, _F**3 - _F**2])
+
+
+def _check_pair(states: Any, next_states: Any) -> tuple[np.ndarray, np.ndarray]:
+    states, next_states = np.asarray(states), np.asarray(next_states)
+    if states.ndim != 2 or states.shape[1] != OBS_SIZE or next_states.shape != states.shape:
+        raise ValueError(f"states and next_states must both have shape (B, {OBS_SIZE}), "
+                         f"got {states.shape} and {next_states.shape}")
+    return states, next_states
+
+
+def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float = 5.0) -> np.ndarray:
+    """The reward of each step, computed from its two observations alone.
+
+    The env counts the ticks after which the hand touches the goal; the
+    observations hold only the step's two ends. In between, the hand is put on
+    the cubic Hermite curve through its positions and velocities at both ends
+    (its velocity is the lower arm's, plus the lower arm's spin times the
+    lever from its centre to the hand), and the goal turns by its speed each
+    tick. On the steps of a noisy controller this gives the env's reward
+    exactly (``tests/test_reacher_env.py``). It assumes no goal wobble
+    (``deviation`` 0, the original task).
+
+    Args:
+        states: Observations at the steps' starts, (B, 33).
+        next_states: Observations at their ends, (B, 33).
+        goal_size: The env's ``goal_size``.
+
+    Returns:
+        Rewards (B,), float64: 0.01 for each of the step's ticks with a touch.
+    """
+    s, s2 = _check_pair(states, next_states)  # in the observations' dtype: float32 from the env is precise enough
+    step_time = TICK * TICKS_PER_STEP
+    v0, v1 = (step_time * (o[:, _LOWER_VEL] + np.cross(o[:, _LOWER_ANGVEL], o[:, _HAND_POS] - o[:, _LOWER_POS]))
+              for o in (s, s2))
+    b0, b1, b2, b3 = _HERMITE_BASIS.astype(s.dtype)  # each (ticks, 1, 1)
+    hand = b0 * s[:, _HAND_POS] + b1 * v0 + b2 * s2[:, _HAND_POS] + b3 * v1  # (ticks, B, 3)
+    goal, speed = s[:, _GOAL_POS], s[:, _GOAL_SPEED]
+    turn = np.radians(-_TICKS.astype(s.dtype) * speed)  # (ticks, B): the goal's angle falls by its speed each tick
+    cos, sin = np.cos(turn), np.sin(turn)
+    gap2 = ((hand[..., 0] - (goal[:, 0] * cos - goal[:, 1] * sin)) ** 2
+            + (hand[..., 1] - (goal[:, 0] * sin + goal[:, 1] * cos)) ** 2 + (hand[..., 2] - goal[:, 2]) ** 2)
+    touching = (gap2 < (goal_size * UNIT_SPHERE_RADIUS + HAND_RADIUS) ** 2).sum(axis=0)
+    return REWARD_PER_TICK * touching
+
+
+def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator,
+                  goal_size: float = 5.0, goal_speed: float = 1.0) -> np.ndarray:
+    """Give each step a fresh goal, drawn as a reset draws one; return the steps' new rewards.
+
+    The goal moves on its own, whatever the arm does, so an arm's step paired
+    with any goal's step is a step the env could have produced. Each row gets
+    a goal at an angle drawn uniformly on its circle, with a speed of
+    ``goal_speed * U(-1, 1)`` degrees a tick; in ``next_states`` that goal has
+    moved on by one step. A replay buffer can hand this to the learner (see
+    ``agent.DDPGConfig.relabel_share``): one arm's episode then teaches about
+    many goals, as twenty arms' episodes do. Assumes no goal wobble.
+
+    Args:
+        states: Observations (B, 33), float; columns 26-28 and 32 are overwritten.
+        next_states: The next observations (B, 33); the same columns are overwritten.
+        rng: Generator of the goals' angles and speeds.
+        goal_size: The env's ``goal_size``.
+        goal_speed: The env's ``goal_speed``.
+
+    Returns:
+        The rewards (B,) of the steps with their new goals (:func:`step_rewards`).
+    """
+    for name, obs in (("states", states), ("next_states", next_states)):
+        if not (isinstance(obs, np.ndarray) and np.issubdtype(obs.dtype, np.floating)):
+            raise TypeError(f"{name} must be a float numpy array (its goals are rewritten in place), "
+                            f"got {type(obs).__name__} of {getattr(obs, 'dtype', None)}")
+    _check_pair(states, next_states)
+    n = len(states)
+    angle = rng.uniform(0.0, 2 * math.pi, n)
+    speed = goal_speed * rng.uniform(-1.0, 1.0, n)  # degrees per tick
+    for obs, a in ((states, angle), (next_states, angle - np.radians(TICKS_PER_STEP * speed))):
+        obs[:, _GOAL_POS] = np.column_stack(
+            [GOAL_ORBIT_RADIUS * np.cos(a), GOAL_ORBIT_RADIUS * np.sin(a), np.full(n, GOAL_HEIGHT)])
+        obs[:, _GOAL_SPEED] = speed
+    return step_rewards(states, next_states, goal_size)
 
 
 def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:

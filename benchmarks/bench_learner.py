@@ -10,7 +10,10 @@ Side by side in one process, at the same batch size and network sizes:
   passes, and a Python loop over parameters for the soft update;
 - floor: the same update's matrix products alone (the forward and backward
   GEMMs of both networks, on preallocated tensors), the cost no implementation
-  of this update can avoid.
+  of this update can avoid;
+- sampling alone, with goal relabelling on half of each batch (``relabel_share``
+  0.5): a learning phase's batches drawn one at a time, or in one go as
+  ``Agent.step`` draws them (``ReplayBuffer.sample_batches``).
 
     python benchmarks/bench_learner.py [--batch 128] [--updates 400] [--repeats 5]
 """
@@ -31,6 +34,7 @@ import torch  # noqa: E402
 import torch.nn.functional as F  # noqa: E402
 
 import agent as A  # noqa: E402
+import reacher_env  # noqa: E402
 
 S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])
@@ -180,6 +184,26 @@ def main() -> None:
           f"   speed-up {best['ours'] / best['baseline']:.2f}x (target 2x)")
     print(f"matrix products alone (floor)    {1 / floor:8.1f} updates/s {1e3 * floor:6.2f} ms/update"
           f"   ours is {1e3 / best['ours'] / (1e3 * floor):.2f}x the floor")
+
+    # Sampling alone, with relabelling: per batch (one numpy relabelling call each) vs a phase in one go.
+    phase, relabel, n_phases = cfg.learn_updates, reacher_env.relabel_goals, 100
+    samplers = {
+        "plain, one batch at a time": lambda: [ours.memory.sample(cfg.batch_size) for _ in range(phase)],
+        "relabelled, one batch at a time": lambda: [ours.memory.sample(cfg.batch_size, relabel, 0.5)
+                                                    for _ in range(phase)],
+        "relabelled, a phase in one go": lambda: ours.memory.sample_batches(phase, cfg.batch_size, relabel, 0.5),
+    }
+    per_batch = dict.fromkeys(samplers, float("inf"))
+    for _ in range(args.repeats):
+        for name, fn in samplers.items():
+            t0 = time.perf_counter()
+            for _ in range(n_phases):
+                fn()
+            per_batch[name] = min(per_batch[name], (time.perf_counter() - t0) / (n_phases * phase))
+    print(f"sampling a batch, learning phases of {phase} batches:")
+    slow = per_batch["relabelled, one batch at a time"]
+    for name, t in per_batch.items():
+        print(f"  {name:32s} {1e6 * t:7.1f} us/batch   {slow / t:.2f}x the per-batch relabelling")
 
 
 if __name__ == "__main__":

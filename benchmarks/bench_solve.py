@@ -22,6 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
+from torch import nn  # noqa: E402
 
 import agent as A  # noqa: E402
 import model  # noqa: E402
@@ -48,6 +49,37 @@ class InputActionCritic(model.Critic):
         return self.fc3(torch.relu(self.fc2(x)))
 
 
+class LayerNormActor(model.Actor):
+    """A probe, not the project's actor: LayerNorm after each hidden Linear, before its ReLU.
+
+    Same sizes and initialisation as :class:`model.Actor`; each norm starts as the identity map.
+    """
+
+    def __init__(self, state_size: int, action_size: int, seed: int,
+                 fc1_units: int = 256, fc2_units: int = 128) -> None:
+        super().__init__(state_size, action_size, seed, fc1_units, fc2_units)
+        self.ln1, self.ln2 = nn.LayerNorm(fc1_units), nn.LayerNorm(fc2_units)
+
+    def from_standardised(self, z: torch.Tensor) -> torch.Tensor:
+        x = torch.relu(self.ln1(self.fc1(z)))
+        x = torch.relu(self.ln2(self.fc2(x)))
+        return torch.tanh(self.fc3(x))
+
+
+class LayerNormCritic(model.Critic):
+    """A probe, not the project's critic: LayerNorm after each hidden Linear, before its ReLU."""
+
+    def __init__(self, state_size: int, action_size: int, seed: int,
+                 fcs1_units: int = 256, fc2_units: int = 128) -> None:
+        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units)
+        self.ln1, self.ln2 = nn.LayerNorm(fcs1_units), nn.LayerNorm(fc2_units)
+
+    def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        xs = torch.relu(self.ln1(self.fcs1(z)))
+        x = torch.relu(self.ln2(self.fc2(torch.cat((xs, action), dim=-1))))
+        return self.fc3(x)
+
+
 def make_env(arms: int) -> gym.Env | gym.vector.VectorEnv:
     if arms == 1:
         return gym.make(reacher_env.ENV_ID)
@@ -68,11 +100,18 @@ def main() -> None:
                         help="probe: where the action enters the critic (paper: at the second layer)")
     parser.add_argument("--final-init", type=float, default=None,
                         help=f"probe: half-width of the last layers' uniform init (the paper's: {model.FINAL_INIT})")
+    parser.add_argument("--layer-norm", action="store_true",
+                        help="probe: LayerNorm after every hidden layer of both networks")
+    parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
     if args.critic == "action-at-input":
         A.Critic = InputActionCritic  # the Agent builds its critic and target from this name
+    if args.layer_norm:
+        if args.critic != "paper":
+            parser.error("--layer-norm is a probe of the paper's critic; leave --critic out")
+        A.Actor, A.Critic = LayerNormActor, LayerNormCritic
     if args.final_init is not None:
         model.FINAL_INIT = args.final_init  # init_layers reads it at each network's construction
     overrides = {}
@@ -83,12 +122,13 @@ def main() -> None:
         base = A.DDPGConfig() if args.arms == 1 else A.DDPGConfig.for_arms(args.arms)
         cfg = dataclasses.replace(base, seed=seed, **overrides)
         env = make_env(args.arms)
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms)
+        relabel = reacher_env.relabel_goals if cfg.relabel_share > 0 else None
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
             os.makedirs(checkpoint_dir, exist_ok=True)
-        result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=False)
+        result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
         evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)
         entry = {
             "seed": seed, "arms": args.arms, "episodes_run": len(result.scores),
@@ -100,6 +140,7 @@ def main() -> None:
             "minutes": [round(t / 60, 3) for t in result.times],
             "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
             "overrides": overrides, "config": dataclasses.asdict(cfg), "critic": args.critic,
+            "layer_norm": args.layer_norm,
             "final_init": model.FINAL_INIT,
             "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
         }

@@ -31,7 +31,9 @@ def test_config_table_lists_every_field_with_its_doc():
 
 
 @pytest.mark.parametrize("bad", [dict(batch_size=0), dict(gamma=1.5), dict(tau=-0.1), dict(lr_actor=0),
-                                 dict(buffer_size=10, batch_size=20), dict(learn_every=1.5)])
+                                 dict(buffer_size=10, batch_size=20), dict(learn_every=1.5),
+                                 dict(relabel_share=1.5), dict(relabel_share=-0.1),
+                                 dict(relabel_share=0.5, n_step=3)])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         A.DDPGConfig(**bad)
@@ -75,6 +77,69 @@ def test_buffer_sample_shapes_dtypes_and_seeding():
     assert not torch.equal(other.sample(64)[0], s)
     with pytest.raises(ValueError, match="empty"):
         A.ReplayBuffer(33, 4, 10, seed=0).sample(1)
+
+
+def test_buffer_relabels_a_share_of_each_sample_and_keeps_what_it_stores():
+    calls = []
+
+    def relabel(states, next_states, rng):
+        calls.append(len(states))
+        states[:, 0] = -1.0
+        next_states[:, 0] = -2.0
+        return rng.uniform(5.0, 6.0, len(states))
+
+    bufs = [A.ReplayBuffer(33, 4, 1000, seed=7) for _ in range(2)]
+    for buf in bufs:
+        fill(buf, 500, np.random.default_rng(0))
+    stored = bufs[0]._table.copy()
+    s, a, r, s2, d, h = bufs[0].sample(64, relabel, share=0.25)
+    assert calls == [16]
+    assert torch.all(s[:16, 0] == -1) and torch.all(s2[:16, 0] == -2) and torch.all(r[:16] >= 5)
+    assert not torch.any(s[16:, 0] == -1) and torch.all(r[16:] < 5)
+    assert np.array_equal(bufs[0]._table, stored), "the stored transitions are untouched"
+    again = bufs[1].sample(64, relabel, share=0.25)
+    assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d, h), again, strict=True))
+    bufs[1].sample(64, relabel, share=0.0)
+    assert calls == [16, 16], "share 0 relabels nothing"
+
+
+def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
+    bufs = [A.ReplayBuffer(33, 4, 1000, seed=3) for _ in range(3)]
+    for buf in bufs:
+        fill(buf, 700, np.random.default_rng(1))
+    phase = bufs[0].sample_batches(5, 32)
+    singles = [bufs[1].sample(32) for _ in range(5)]
+    assert len(phase) == 5
+    for batch, single in zip(phase, singles, strict=True):
+        assert all(torch.equal(x, y) for x, y in zip(batch, single, strict=True))
+    calls = []
+
+    def relabel(states, next_states, rng):
+        calls.append(states.shape)
+        states[:, 1] = next_states[:, 1] = 99.0
+        return np.full(len(states), 7.0)
+
+    relabelled = bufs[2].sample_batches(5, 32, relabel, share=0.5)
+    assert calls == [(80, 33)], "one call for the whole phase"
+    with pytest.raises(ValueError, match=r"share must be in \[0, 1\]"):
+        bufs[2].sample_batches(2, 32, relabel, share=1.5)
+    for batch, single in zip(relabelled, singles, strict=True):
+        s, a, r, s2 = batch[:4]
+        assert torch.all(s[:16, 1] == 99) and torch.all(s2[:16, 1] == 99) and torch.all(r[:16] == 7)
+        assert torch.equal(s[16:], single[0][16:]) and torch.equal(r[16:], single[2][16:])
+        assert torch.equal(a, single[1]) and torch.equal(s[:16, 2:], single[0][:16, 2:])
+
+
+def test_agent_needs_a_relabel_function_for_a_relabel_share():
+    with pytest.raises(ValueError, match="relabel_goals"):
+        A.Agent(33, 4, A.DDPGConfig(relabel_share=0.5))
+    agent = A.Agent(33, 4, A.DDPGConfig(relabel_share=0.5, warmup=0, batch_size=8, learn_every=1,
+                                        learn_updates=1), relabel=reacher_env.relabel_goals)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        agent.step(rng.normal(size=33), rng.uniform(-1, 1, 4), 0.0, rng.normal(size=33), False)
+    assert agent.updates > 0 and agent.relabel is reacher_env.relabel_goals
+    assert A.Agent(33, 4, relabel=reacher_env.relabel_goals).relabel is None, "share 0 (the default): no relabelling"
 
 
 # --- OU noise ---------------------------------------------------------------------

@@ -304,3 +304,76 @@ def test_rgb_array_frames():
     envs = R.ReacherVectorEnv(num_envs=3, render_mode="rgb_array")
     envs.reset(seed=0)
     assert envs.render().std() > 10
+
+
+# --- rewards from observations, and goal relabelling ------------------------------
+def noisy_controller_steps(seed: int, steps: int, noise: float, actions=None):
+    """Observations, next observations, rewards and actions of a controller with Gaussian noise."""
+    env = R.ReacherEnv()
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = []
+    for t in range(steps):
+        if actions is None:
+            a = np.clip(R.jacobian_controller(env.physics) + rng.normal(0, noise, 4), -1, 1).astype(np.float32)
+        else:
+            a = actions[t]
+        obs2, r, *_ = env.step(a)
+        out.append((obs, obs2, r, a))
+        obs = obs2
+    s, s2, r, a = (np.array(x) for x in zip(*out, strict=True))
+    return s, s2, r, a
+
+
+def test_step_rewards_equal_the_env_rewards():
+    runs = [noisy_controller_steps(seed, 600, noise) for seed, noise in ((0, 0.3), (1, 0.6), (2, 1.0))]
+    s, s2, r = (np.concatenate([run[i] for run in runs]) for i in range(3))
+    partial = np.isin(np.round(r, 2), (0.01, 0.02, 0.03))
+    assert partial.sum() >= 20, "enough steps where the hand enters or leaves the goal mid-step"
+    assert np.array_equal(R.step_rewards(s, s2), r)
+    assert R.step_rewards(s, s2, goal_size=1.0).sum() < r.sum()  # goal_size is used
+
+
+def test_goal_does_not_change_the_arm_so_swapped_goals_give_real_steps():
+    """The premise of relabelling: the same actions move the arm alike under any goal."""
+    s, s2, r, actions = noisy_controller_steps(0, 300, 0.3)
+    t, t2, q, _ = noisy_controller_steps(5, 300, 0.0, actions=actions)  # another goal, the same actions
+    goal = np.r_[26:29, 32]
+    arm = np.setdiff1d(np.arange(33), goal)
+    assert np.array_equal(s[:, arm], t[:, arm]) and not np.allclose(s[:, goal], t[:, goal])
+    swapped, swapped2 = s.copy(), s2.copy()
+    swapped[:, goal], swapped2[:, goal] = t[:, goal], t2[:, goal]
+    assert np.array_equal(R.step_rewards(swapped, swapped2), q)
+
+
+def test_relabel_goals_draws_goals_as_a_reset_does():
+    s, s2, _, _ = noisy_controller_steps(0, 400, 0.3)
+    new, new2 = s.copy(), s2.copy()
+    rewards = R.relabel_goals(new, new2, np.random.default_rng(0), goal_speed=0.5)
+    goal = np.r_[26:29, 32]
+    arm = np.setdiff1d(np.arange(33), goal)
+    assert np.array_equal(new[:, arm], s[:, arm]) and np.array_equal(new2[:, arm], s2[:, arm])
+    for obs in (new, new2):
+        assert np.allclose(np.hypot(obs[:, 26], obs[:, 27]), R.GOAL_ORBIT_RADIUS)
+        assert np.all(obs[:, 28] == R.GOAL_HEIGHT)
+    speed = new[:, 32]
+    assert np.array_equal(speed, new2[:, 32]) and np.abs(speed).max() <= 0.5 and speed.std() > 0.1
+    turn = np.degrees(np.arctan2(new2[:, 27], new2[:, 26]) - np.arctan2(new[:, 27], new[:, 26]))
+    assert np.allclose((turn + 180) % 360 - 180, -R.TICKS_PER_STEP * speed, atol=1e-3)
+    angles = np.degrees(np.arctan2(new[:, 27], new[:, 26])) % 360
+    assert np.histogram(angles, bins=4, range=(0, 360))[0].min() > 60  # spread round the circle
+    assert np.array_equal(rewards, R.step_rewards(new, new2))
+    assert 0 < rewards.mean() < 0.04
+    again = s.copy(), s2.copy()
+    assert np.array_equal(R.relabel_goals(*again, np.random.default_rng(0), goal_speed=0.5), rewards)
+
+
+def test_step_rewards_reject_bad_shapes():
+    with pytest.raises(ValueError, match=r"\(B, 33\)"):
+        R.step_rewards(np.zeros((4, 33)), np.zeros((3, 33)))
+    with pytest.raises(ValueError, match=r"\(B, 33\)"):
+        R.relabel_goals(np.zeros(33), np.zeros(33), np.random.default_rng(0))
+    with pytest.raises(TypeError, match="in place"):
+        R.relabel_goals(np.zeros((2, 33)).tolist(), np.zeros((2, 33)), np.random.default_rng(0))
+    with pytest.raises(TypeError, match="in place"):
+        R.relabel_goals(np.zeros((2, 33)), np.zeros((2, 33), dtype=int), np.random.default_rng(0))
