@@ -542,7 +542,8 @@ class ReacherTask:
 # --- Rewards from observations alone, and goal relabelling --------------------------
 # Observation columns used below (see ReacherEnv's table).
 _LOWER_POS, _LOWER_ANGVEL, _LOWER_VEL = slice(13, 16), slice(20, 23), slice(23, 26)
-_GOAL_POS, _HAND_POS, _GOAL_SPEED = slice(26, 29), slice(29, 32), 32
+_GOAL_POS, _HAND_POS = slice(26, 29), slice(29, 32)
+_GOAL_SPEED = _ARM_SENSOR_SIZE  # the column ReacherTask._observe writes after the sensors
 _TICKS = np.arange(1, TICKS_PER_STEP + 1)[:, None]  # (ticks, 1): 1, 2, 3, 4
 _F = _TICKS[:, :, None] / TICKS_PER_STEP  # (ticks, 1, 1): how far through the step each tick ends
 # Cubic Hermite basis at those points: weights of the start position, start velocity, end position, end velocity.

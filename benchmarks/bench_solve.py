@@ -122,8 +122,8 @@ def main() -> None:
         base = A.DDPGConfig() if args.arms == 1 else A.DDPGConfig.for_arms(args.arms)
         cfg = dataclasses.replace(base, seed=seed, **overrides)
         env = make_env(args.arms)
-        relabel = reacher_env.relabel_goals if cfg.relabel_share > 0 else None
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel)
+        # The Agent uses relabel only when cfg.relabel_share is above 0.
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.relabel_goals)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
