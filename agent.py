@@ -14,6 +14,7 @@ in [-1, 1], or any Gymnasium vector env of such envs. Pieces:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import tempfile
@@ -79,6 +80,16 @@ class DDPGConfig:
     """Standardise observations with a running mean and std of those seen."""
     relabel_share: float = 0.0
     """Share of each batch given fresh goals by the agent's ``relabel`` function (0: none, the paper's DDPG)."""
+    relabel_achieved: float = 0.0
+    """Share of the relabelled goals put near the hand, HER's achieved goals (0: all drawn as at reset)."""
+    twin_critics: bool = False
+    """TD3's clipped double Q: two critics, the target takes the smaller of their targets' values."""
+    target_noise: float = 0.0
+    """TD3's target policy smoothing: std of Gaussian noise on the target action (0: none)."""
+    target_noise_clip: float = 0.5
+    """Bound on each target-action noise draw (TD3's c)."""
+    policy_delay: int = 1
+    """Critic updates per actor and target update (TD3: 2; DDPG: 1)."""
     actor_units: tuple[int, int] = (256, 128)
     """Hidden layer sizes of the actor."""
     critic_units: tuple[int, int] = (256, 128)
@@ -87,7 +98,7 @@ class DDPGConfig:
     """Seed of the networks, the noise, the replay sampling and the env."""
 
     def __post_init__(self) -> None:
-        positive_ints = ("buffer_size", "batch_size", "learn_every", "learn_updates", "n_step")
+        positive_ints = ("buffer_size", "batch_size", "learn_every", "learn_updates", "n_step", "policy_delay")
         for name in positive_ints:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -101,11 +112,13 @@ class DDPGConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0.0 < self.ou_sigma_decay <= 1.0:
             raise ValueError(f"ou_sigma_decay must be in (0, 1], got {self.ou_sigma_decay!r}")
-        for name in ("weight_decay", "ou_theta", "ou_sigma", "ou_sigma_min", "critic_grad_clip", "warmup"):
+        for name in ("weight_decay", "ou_theta", "ou_sigma", "ou_sigma_min", "critic_grad_clip", "warmup",
+                     "target_noise", "target_noise_clip"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if not 0.0 <= self.relabel_share <= 1.0:
-            raise ValueError(f"relabel_share must be in [0, 1], got {self.relabel_share!r}")
+        for name in ("relabel_share", "relabel_achieved"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
         if self.relabel_share > 0 and self.n_step > 1:
             raise ValueError("relabel_share > 0 needs n_step 1: a relabelled goal changes one step's reward, "
                              f"not an n-step sum (got n_step {self.n_step})")
@@ -397,6 +410,8 @@ class Agent:
             raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: "
                              "pass Agent(..., relabel=reacher_env.relabel_goals), or set relabel_share=0")
         self.relabel = relabel if cfg.relabel_share > 0 else None
+        if self.relabel is not None and cfg.relabel_achieved > 0:
+            self.relabel = functools.partial(relabel, achieved_share=cfg.relabel_achieved)
         self.state_size, self.action_size = state_size, action_size
         self.device = torch.device(device)
         self.num_arms = num_arms
@@ -405,8 +420,16 @@ class Agent:
         self.actor_target = Actor(state_size, action_size, seed, *cfg.actor_units).to(self.device)
         self.critic = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
         self.critic_target = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
+        critic_params = list(self.critic.parameters())
+        self.critic2 = self.critic2_target = None  # TD3's second critic, with twin_critics
+        if cfg.twin_critics:
+            self.critic2 = Critic(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
+            self.critic2_target = Critic(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
+            critic_params += list(self.critic2.parameters())
         self.actor_optimizer = LeanAdam(self.actor.parameters(), lr=cfg.lr_actor)
-        self.critic_optimizer = LeanAdam(self.critic.parameters(), lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
+        # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
+        self.critic_optimizer = LeanAdam(critic_params, lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
+        self._target_gen = torch.Generator(self.device).manual_seed(seed + 5)  # target policy smoothing
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
                              cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
@@ -417,6 +440,8 @@ class Agent:
         self.updates = 0  # gradient updates done
         self._pairs = [(list(self.actor_target.parameters()), list(self.actor.parameters())),
                        (list(self.critic_target.parameters()), list(self.critic.parameters()))]
+        if self.critic2 is not None:
+            self._pairs.append((list(self.critic2_target.parameters()), list(self.critic2.parameters())))
 
     # --- acting -------------------------------------------------------------------
     def act(self, states: np.ndarray, add_noise: bool = True) -> np.ndarray:
@@ -512,11 +537,18 @@ class Agent:
     def _sync_normaliser(self) -> None:
         mean = torch.as_tensor(self.obs_stats.mean, dtype=torch.float32, device=self.device)
         std = torch.as_tensor(self.obs_stats.std(), dtype=torch.float32, device=self.device)
-        for net in (self.actor, self.actor_target, self.critic, self.critic_target):
+        for net in self._all_networks():
             net.set_normaliser(mean, std)
 
+    def _all_networks(self) -> list[torch.nn.Module]:
+        nets = [self.actor, self.actor_target, self.critic, self.critic_target, self.critic2, self.critic2_target]
+        return [net for net in nets if net is not None]
+
     def learn(self, batch: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, torch.Tensor]:
-        """One gradient update of the critic, then the actor, then both targets.
+        """One gradient update of the critic(s), then (every ``policy_delay``-th) the actor and the targets.
+
+        With the TD3 fields off (``twin_critics`` False, ``target_noise`` 0,
+        ``policy_delay`` 1) this is DDPG's update; TD3 is DDPG with the three on.
 
         Args:
             batch: states (B, S), actions (B, A), rewards (B, 1), next_states
@@ -525,29 +557,46 @@ class Agent:
 
         Returns:
             The critic's and the actor's loss, 0-dim tensors (not Python floats:
-            fetching a float would wait for the device on every update).
+            fetching a float would wait for the device on every update). On an
+            update that skips the actor (``policy_delay``), the actor's loss is NaN.
         """
         states, actions, rewards, next_states, terminals, horizons = batch
         cfg = self.config
-        # All four networks hold the same observation statistics (_sync_normaliser and
+        # All networks hold the same observation statistics (_sync_normaliser and
         # load set them together), so each batch is standardised once, not five times.
         z, z_next = self.actor.normalise(states), self.actor.normalise(next_states)
         # Critic: regress Q(s, a) on the TD target.
         with torch.no_grad():
-            q_next = self.critic_target.from_standardised(z_next, self.actor_target.from_standardised(z_next))
-            target = self._bootstrap(rewards, q_next, terminals, horizons)
+            target = self._bootstrap(rewards, self._target_q(z_next), terminals, horizons)
         critic_loss = F.mse_loss(self.critic.from_standardised(z, actions), target)
+        if self.critic2 is not None:
+            critic_loss = critic_loss + F.mse_loss(self.critic2.from_standardised(z, actions), target)
         critic_grads = torch.autograd.grad(critic_loss, self.critic_optimizer.params)
         if cfg.critic_grad_clip > 0:
             clip_grad_norm(critic_grads, cfg.critic_grad_clip)
         self.critic_optimizer.step(critic_grads)
-        # Actor: follow the critic's gradient, dQ/da * da/dtheta. autograd.grad asks
+        self.updates += 1
+        if self.updates % cfg.policy_delay:
+            return critic_loss.detach(), torch.tensor(math.nan)
+        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. autograd.grad asks
         # for the actor's gradients only, so none are wasted on the critic's weights.
         actor_loss = -self.critic.from_standardised(z, self.actor.from_standardised(z)).mean()
         self.actor_optimizer.step(torch.autograd.grad(actor_loss, self.actor_optimizer.params))
         self.soft_update(cfg.tau)
-        self.updates += 1
         return critic_loss.detach(), actor_loss.detach()
+
+    def _target_q(self, z_next: torch.Tensor) -> torch.Tensor:
+        """Q'(s', mu'(s')) on standardised next states (B, S) -> (B, 1), with the TD3 options."""
+        cfg = self.config
+        a_next = self.actor_target.from_standardised(z_next)
+        if cfg.target_noise > 0:  # smoothing: a target action's neighbours should be worth about as much
+            noise = torch.randn(a_next.shape, generator=self._target_gen, device=a_next.device)
+            noise = (noise * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
+            a_next = (a_next + noise).clamp(-1.0, 1.0)
+        q_next = self.critic_target.from_standardised(z_next, a_next)
+        if self.critic2_target is not None:  # the smaller of two estimates curbs overestimation
+            q_next = torch.minimum(q_next, self.critic2_target.from_standardised(z_next, a_next))
+        return q_next
 
     @torch.no_grad()
     def td_target(self, rewards: torch.Tensor, next_states: torch.Tensor, terminals: torch.Tensor,
@@ -556,8 +605,7 @@ class Agent:
 
         ``h`` is each transition's horizon (1, or up to ``n_step`` for n-step returns).
         """
-        q_next = self.critic_target(next_states, self.actor_target(next_states))
-        return self._bootstrap(rewards, q_next, terminals, horizons)
+        return self._bootstrap(rewards, self._target_q(self.actor.normalise(next_states)), terminals, horizons)
 
     def _bootstrap(self, rewards: torch.Tensor, q_next: torch.Tensor, terminals: torch.Tensor,
                    horizons: torch.Tensor | None) -> torch.Tensor:
@@ -588,8 +636,8 @@ class Agent:
         if critic_path is not None:
             load_weights(self.critic, critic_path)
             self.critic_target.load_state_dict(self.critic.state_dict())
-        # learn() standardises with the actor's statistics for all four networks.
-        for net in (self.critic, self.critic_target):
+        # learn() standardises with the actor's statistics for all the networks.
+        for net in self._all_networks()[2:]:
             net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
 
 

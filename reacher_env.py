@@ -594,7 +594,8 @@ def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float =
 
 
 def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator,
-                  goal_size: float = 5.0, goal_speed: float = 1.0) -> np.ndarray:
+                  goal_size: float = 5.0, goal_speed: float = 1.0, achieved_share: float = 0.0,
+                  achieved_spread: float = 0.5) -> np.ndarray:
     """Give each step a fresh goal, drawn as a reset draws one; return the steps' new rewards.
 
     The goal moves on its own, whatever the arm does, so an arm's step paired
@@ -605,12 +606,22 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
     ``agent.DDPGConfig.relabel_share``): one arm's episode then teaches about
     many goals, as twenty arms' episodes do. Assumes no goal wobble.
 
+    With ``achieved_share`` above 0, that share of the rows (each row by a coin
+    flip) gets its goal near where the hand is, as hindsight experience replay
+    puts goals where they were achieved: at the hand's angle about the vertical
+    axis plus a Gaussian offset of ``achieved_spread`` radians. Uniform goals
+    rarely touch the hand, so most relabelled rows pay 0; these pay whenever
+    the hand is near the goal's circle, and teach what a touch is worth.
+
     Args:
         states: Observations (B, 33), float; columns 26-28 and 32 are overwritten.
         next_states: The next observations (B, 33); the same columns are overwritten.
         rng: Generator of the goals' angles and speeds.
         goal_size: The env's ``goal_size``.
         goal_speed: The env's ``goal_speed``.
+        achieved_share: Share of the rows whose goal starts near the hand (0: none,
+            every goal drawn as a reset draws it).
+        achieved_spread: Standard deviation of those goals' angle about the hand's, radians.
 
     Returns:
         The rewards (B,) of the steps with their new goals (:func:`step_rewards`).
@@ -623,6 +634,12 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
     n = len(states)
     angle = rng.uniform(0.0, 2 * math.pi, n)
     speed = goal_speed * rng.uniform(-1.0, 1.0, n)  # degrees per tick
+    if not 0.0 <= achieved_share <= 1.0:
+        raise ValueError(f"achieved_share must be in [0, 1], got {achieved_share!r}")
+    if achieved_share > 0:  # drawn after the others, so that share 0 draws what it always drew
+        near = rng.random(n) < achieved_share
+        hand = states[near][:, _HAND_POS]
+        angle[near] = np.arctan2(hand[:, 1], hand[:, 0]) + rng.normal(0.0, achieved_spread, int(near.sum()))
     for obs, a in ((states, angle), (next_states, angle - np.radians(TICKS_PER_STEP * speed))):
         obs[:, _GOAL_POS] = np.column_stack(
             [GOAL_ORBIT_RADIUS * np.cos(a), GOAL_ORBIT_RADIUS * np.sin(a), np.full(n, GOAL_HEIGHT)])

@@ -13,9 +13,12 @@ Run one at a time: the machine's two cores are the budget being measured.
 from __future__ import annotations
 
 import argparse
+import ast
 import dataclasses
 import datetime
 import os
+import signal
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -80,6 +83,13 @@ class LayerNormCritic(model.Critic):
         return self.fc3(x)
 
 
+def git_commit() -> str:
+    """The checkout's commit, with ``+dirty`` when tracked files differ from it."""
+    def git(*a: str) -> str:
+        return subprocess.run(["git", *a], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+    return git("rev-parse", "HEAD") + ("+dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
+
+
 def make_env(arms: int) -> gym.Env | gym.vector.VectorEnv:
     if arms == 1:
         return gym.make(reacher_env.ENV_ID)
@@ -103,6 +113,8 @@ def main() -> None:
     parser.add_argument("--layer-norm", action="store_true",
                         help="probe: LayerNorm after every hidden layer of both networks")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch threads (default: torch's own choice; 1 for two seeds side by side)")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
@@ -117,7 +129,11 @@ def main() -> None:
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)
-        overrides[name] = type(getattr(A.DDPGConfig(), name))(eval(value))  # numbers, bools, tuples
+        overrides[name] = type(getattr(A.DDPGConfig(), name))(ast.literal_eval(value))  # numbers, bools, tuples
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
+    # A stop by `kill` (SIGTERM), as by Ctrl-C, ends train() cleanly: the run so far is recorded, flagged.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     for seed in args.seeds:
         base = A.DDPGConfig() if args.arms == 1 else A.DDPGConfig.for_arms(args.arms)
         cfg = dataclasses.replace(base, seed=seed, **overrides)
@@ -129,7 +145,7 @@ def main() -> None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
             os.makedirs(checkpoint_dir, exist_ok=True)
         result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
-        evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)
+        evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)  # after a stop too: quick
         entry = {
             "seed": seed, "arms": args.arms, "episodes_run": len(result.scores),
             "solved_episode": result.solved_episode,
@@ -143,6 +159,7 @@ def main() -> None:
             "layer_norm": args.layer_norm,
             "final_init": model.FINAL_INIT,
             "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
+            "commit": git_commit(), "stopped": result.interrupted,
         }
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         A.save_result(args.results, key, entry)
