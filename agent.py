@@ -997,13 +997,17 @@ def save_result(path: str | os.PathLike, key: str, entry: dict[str, Any]) -> Non
     Other keys in the file are kept. Values must be plain JSON numbers, strings,
     lists and dicts.
     """
+    import fcntl
     import json
 
     path = os.fspath(path)
-    data: dict[str, Any] = {}
-    if os.path.exists(path):
-        with open(path) as f:
-            data = json.load(f)
-    data[key] = entry
-    text = json.dumps(data, indent=1, sort_keys=True) + "\n"
-    _atomic_write(path, lambda f: f.write(text.encode()))
+    # A lock beside the file: two runs side by side that finish together must not lose each other's entry.
+    with open(path + ".lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data: dict[str, Any] = {}
+        if os.path.exists(path):
+            with open(path) as f:
+                data = json.load(f)
+        data[key] = entry
+        text = json.dumps(data, indent=1, sort_keys=True) + "\n"
+        _atomic_write(path, lambda f: f.write(text.encode()))
