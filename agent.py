@@ -9,6 +9,8 @@ in [-1, 1], or any Gymnasium vector env of such envs. Pieces:
 - :class:`OUNoise`: Ornstein-Uhlenbeck exploration noise, one process per arm.
 - :class:`Agent`: act, store and learn, save and load.
 - :func:`train` and :func:`evaluate`: the loops the notebook calls.
+
+Plots, videos and the results file are in ``results.py``.
 """
 
 from __future__ import annotations
@@ -78,9 +80,9 @@ class DDPGConfig:
     """Largest L2 norm of the critic's gradient (0 disables clipping)."""
     normalize_obs: bool = True
     """Standardise observations with a running mean and std of those seen."""
-    relabel_share: float = 0.0
+    relabel_share: float = 0.8
     """Share of each batch given fresh goals by the agent's ``relabel`` function (0: none, the paper's DDPG)."""
-    relabel_achieved: float = 0.0
+    relabel_achieved: float = 0.5
     """Share of the relabelled goals put near the hand, HER's achieved goals (0: all drawn as at reset)."""
     twin_critics: bool = False
     """TD3's clipped double Q: two critics, the target takes the smaller of their targets' values."""
@@ -127,17 +129,30 @@ class DDPGConfig:
                              f"({self.buffer_size})")
 
     @classmethod
-    def for_arms(cls, num_arms: int, **overrides: Any) -> DDPGConfig:
-        """The preset for a vector env of ``num_arms`` arms (the course's version 2 has 20).
+    def for_arms(cls, num_arms: int, preset: str = "default", **overrides: Any) -> DDPGConfig:
+        """A named preset (see :data:`PRESETS`), adapted to ``num_arms`` arms, with ``overrides``.
 
-        N arms bring N transitions a step, so the buffer grows with them and the
-        agent learns less often per step; every other field keeps its default.
+        N arms bring N transitions a step, so for more than one arm (the
+        course's version 2 has 20) the buffer grows with them and the agent
+        learns less often per step.
+
+        Args:
+            num_arms: Arms acting at once (1 for a single env).
+            preset: A key of :data:`PRESETS`.
+            **overrides: Fields set last, e.g. ``seed=3``.
         """
-        if num_arms == 1:
-            return cls(**overrides)
-        preset: dict[str, Any] = dict(buffer_size=1_000_000, learn_every=20, learn_updates=10)
-        preset.update(overrides)
-        return cls(**preset)
+        if preset not in PRESETS:
+            raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
+        fields: dict[str, Any] = dict(PRESETS[preset])
+        if num_arms > 1 and preset != "report":
+            fields.update(buffer_size=1_000_000, learn_every=20, learn_updates=10)
+        fields.update(overrides)
+        return cls(**fields)
+
+    @classmethod
+    def report(cls, **overrides: Any) -> DDPGConfig:
+        """The original report's settings (the ``"report"`` preset), for one arm."""
+        return cls.for_arms(1, "report", **overrides)
 
     def to_markdown(self) -> str:
         """The config as a Markdown table: parameter, value, meaning."""
@@ -145,6 +160,29 @@ class DDPGConfig:
         for f in dataclasses.fields(self):
             rows.append(f"| `{f.name}` | {getattr(self, f.name)!r} | {_FIELD_DOCS[f.name]} |")
         return "\n".join(rows)
+
+
+_ADDITIONS_OFF: dict[str, Any] = dict(relabel_share=0.0, relabel_achieved=0.0, twin_critics=False,
+                                      target_noise=0.0, policy_delay=1)
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "ddpg": _ADDITIONS_OFF,
+    "report": dict(_ADDITIONS_OFF, learn_every=5, learn_updates=20, ou_sigma=0.1, ou_sigma_decay=1.0,
+                   ou_sigma_min=0.0, batch_size=128, buffer_size=100_000, gamma=0.99, tau=1e-3,
+                   lr_actor=1e-4, lr_critic=1e-4, normalize_obs=False, warmup=0, critic_grad_clip=1.0),
+}
+"""Named configs, as fields that differ from the defaults:
+
+- ``"default"``: the defaults, which the notebook trains: DDPG with goal
+  relabelling on 80% of each batch, half of those goals near the hand.
+- ``"ddpg"``: the defaults with every addition to the paper's DDPG switched off
+  (goal relabelling and TD3's three tricks): this project's DDPG before them.
+- ``"report"``: the original report's DDPG: 20 updates every 5 steps, constant
+  OU sigma 0.1, batch 128, buffer 1e5, gamma 0.99, tau 1e-3, learning rates
+  1e-4, critic gradient clipping at 1, raw observations, learning from the
+  first full batch. Where its text and table disagree, the text is taken
+  (every 5 steps, not 4; sigma 0.1, not the table's 0.01).
+"""
 
 
 def _field_docs() -> dict[str, str]:
@@ -169,58 +207,30 @@ def default_device() -> torch.device:
     return torch.device("cuda" if torch.cuda.is_available() else "cpu")
 
 
-class LeanAdam:
-    """Adam (Kingma and Ba 2015) on a list of parameters, stepped with gradients passed in.
+def make_adam(params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) -> torch.optim.Adam:
+    """``torch.optim.Adam`` on ``params``, with its fused kernel where the device has one (CPU, CUDA)."""
+    fused = params[0].device.type in ("cpu", "cuda")
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=fused)
 
-    The same arithmetic as ``torch.optim.Adam(params, lr, weight_decay=...,
-    fused=True)``, through the same fused kernel, without torch.optim's per-step
-    bookkeeping (parameter groups, state checks, hooks), which costs about
-    0.1 ms a step: 4% of a DDPG update at batch 128 on a CPU. On a device with
-    no fused kernel it falls back to ``torch.optim.Adam``.
+
+def apply_grads(optimizer: torch.optim.Optimizer, grads: tuple[torch.Tensor, ...], max_norm: float = 0.0) -> None:
+    """One optimiser step with ``grads`` (one per parameter, in the optimiser's order), clipped first.
+
+    The learner takes gradients with ``torch.autograd.grad`` (the actor's loss
+    then computes no gradients for the critic's weights), so they are put into
+    ``.grad`` here, where the optimiser and ``clip_grad_norm_`` look for them.
 
     Args:
-        params: The parameters to optimise.
-        lr: Learning rate.
-        weight_decay: L2 penalty added to each gradient (``torch.optim.Adam``'s, not AdamW's).
-        betas: Decay rates of the first and second moment estimates.
-        eps: Added to the denominator, for stability.
+        optimizer: An optimiser with one parameter group.
+        grads: The gradients.
+        max_norm: Largest joint L2 norm of the gradients (0: no clipping).
     """
-
-    def __init__(self, params: Any, lr: float, weight_decay: float = 0.0,
-                 betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8) -> None:
-        self.params: list[torch.Tensor] = list(params)
-        self.lr, self.weight_decay, self.betas, self.eps = lr, weight_decay, betas, eps
-        self._fallback = None
-        if self.params[0].device.type not in ("cpu", "cuda"):
-            self._fallback = torch.optim.Adam(self.params, lr=lr, betas=betas, eps=eps, weight_decay=weight_decay)
-            return
-        self.exp_avgs = [torch.zeros_like(p) for p in self.params]
-        self.exp_avg_sqs = [torch.zeros_like(p) for p in self.params]
-        self.steps = [torch.zeros((), dtype=torch.float32, device=p.device) for p in self.params]
-
-    @torch.no_grad()
-    def step(self, grads: tuple[torch.Tensor, ...] | list[torch.Tensor]) -> None:
-        """One Adam step with ``grads``, one per parameter, in the order of ``params``."""
-        if self._fallback is not None:
-            for p, g in zip(self.params, grads, strict=True):
-                p.grad = g
-            self._fallback.step()
-            return
-        torch._foreach_add_(self.steps, 1)
-        torch._fused_adam_(self.params, list(grads), self.exp_avgs, self.exp_avg_sqs, [], self.steps,
-                           lr=self.lr, beta1=self.betas[0], beta2=self.betas[1], weight_decay=self.weight_decay,
-                           eps=self.eps, amsgrad=False, maximize=False, grad_scale=None, found_inf=None)
-
-
-def clip_grad_norm(grads: tuple[torch.Tensor, ...] | list[torch.Tensor], max_norm: float) -> torch.Tensor:
-    """Scale ``grads`` in place so that their joint L2 norm is at most ``max_norm``; return the norm before.
-
-    The arithmetic of ``torch.nn.utils.clip_grad_norm_(foreach=True)``, on
-    gradients held in a list rather than in ``.grad``.
-    """
-    total = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2.0)), 2.0)
-    torch._foreach_mul_(grads, torch.clamp(max_norm / (total + 1e-6), max=1.0))
-    return total
+    params = optimizer.param_groups[0]["params"]
+    for p, g in zip(params, grads, strict=True):
+        p.grad = g
+    if max_norm > 0:
+        torch.nn.utils.clip_grad_norm_(params, max_norm, foreach=True)
+    optimizer.step()
 
 
 Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray]
@@ -401,10 +411,15 @@ class Agent:
         relabel: Gives sampled transitions fresh goals (see :meth:`ReplayBuffer.sample_batches`);
             used on ``config.relabel_share`` of each batch, e.g.
             ``reacher_env.relabel_goals``. Needed when that share is above 0.
+        actor_class: Builds the actor and its target as
+            ``actor_class(state_size, action_size, seed, *config.actor_units)``:
+            :class:`model.Actor` or a subclass (a probe passes its own).
+        critic_class: Builds the critic(s) and target(s) the same way, from ``config.critic_units``.
     """
 
     def __init__(self, state_size: int, action_size: int, config: DDPGConfig | None = None,
-                 device: torch.device | str = "cpu", num_arms: int = 1, relabel: Relabel | None = None) -> None:
+                 device: torch.device | str = "cpu", num_arms: int = 1, relabel: Relabel | None = None,
+                 actor_class: Callable[..., Actor] = Actor, critic_class: Callable[..., Critic] = Critic) -> None:
         self.config = cfg = config or DDPGConfig()
         if cfg.relabel_share > 0 and relabel is None:
             raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: "
@@ -416,19 +431,20 @@ class Agent:
         self.device = torch.device(device)
         self.num_arms = num_arms
         seed = cfg.seed
-        self.actor = Actor(state_size, action_size, seed, *cfg.actor_units).to(self.device)
-        self.actor_target = Actor(state_size, action_size, seed, *cfg.actor_units).to(self.device)
-        self.critic = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
-        self.critic_target = Critic(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
+        self.actor = actor_class(state_size, action_size, seed, *cfg.actor_units).to(self.device)
+        self.actor_target = actor_class(state_size, action_size, seed, *cfg.actor_units).to(self.device)
+        self.critic = critic_class(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
+        self.critic_target = critic_class(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
         critic_params = list(self.critic.parameters())
         self.critic2 = self.critic2_target = None  # TD3's second critic, with twin_critics
         if cfg.twin_critics:
-            self.critic2 = Critic(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
-            self.critic2_target = Critic(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
+            self.critic2 = critic_class(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
+            self.critic2_target = critic_class(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
             critic_params += list(self.critic2.parameters())
-        self.actor_optimizer = LeanAdam(self.actor.parameters(), lr=cfg.lr_actor)
+        self._actor_params, self._critic_params = list(self.actor.parameters()), critic_params
+        self.actor_optimizer = make_adam(list(self.actor.parameters()), lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
-        self.critic_optimizer = LeanAdam(critic_params, lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
+        self.critic_optimizer = make_adam(critic_params, lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
         self._target_gen = torch.Generator(self.device).manual_seed(seed + 5)  # target policy smoothing
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
@@ -571,17 +587,14 @@ class Agent:
         critic_loss = F.mse_loss(self.critic.from_standardised(z, actions), target)
         if self.critic2 is not None:
             critic_loss = critic_loss + F.mse_loss(self.critic2.from_standardised(z, actions), target)
-        critic_grads = torch.autograd.grad(critic_loss, self.critic_optimizer.params)
-        if cfg.critic_grad_clip > 0:
-            clip_grad_norm(critic_grads, cfg.critic_grad_clip)
-        self.critic_optimizer.step(critic_grads)
+        apply_grads(self.critic_optimizer, torch.autograd.grad(critic_loss, self._critic_params), cfg.critic_grad_clip)
         self.updates += 1
         if self.updates % cfg.policy_delay:
             return critic_loss.detach(), torch.tensor(math.nan)
         # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. autograd.grad asks
         # for the actor's gradients only, so none are wasted on the critic's weights.
         actor_loss = -self.critic.from_standardised(z, self.actor.from_standardised(z)).mean()
-        self.actor_optimizer.step(torch.autograd.grad(actor_loss, self.actor_optimizer.params))
+        apply_grads(self.actor_optimizer, torch.autograd.grad(actor_loss, self._actor_params))
         self.soft_update(cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
 
@@ -641,7 +654,7 @@ class Agent:
             net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
 
 
-def _atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
+def atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
     """Call ``write(f)`` on a temporary binary file beside ``path``, then rename it over ``path``.
 
     A crash or an error mid-write leaves the old file intact and no temporary behind.
@@ -660,7 +673,7 @@ def _atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None
 
 def atomic_torch_save(obj: Any, path: str | os.PathLike) -> None:
     """``torch.save`` to a temporary file beside ``path``, then rename it over ``path``."""
-    _atomic_write(path, lambda f: torch.save(obj, f))
+    atomic_write(path, lambda f: torch.save(obj, f))
 
 
 def load_weights(net: torch.nn.Module, path: str | os.PathLike) -> None:
@@ -707,7 +720,19 @@ class TrainResult:
     solved_time: float | None = None
     """Seconds of training when it was solved, or None."""
     interrupted: bool = False
-    """True if Ctrl-C stopped the training."""
+    """True if Ctrl-C (or a SIGTERM turned into it) stopped the training."""
+
+    def to_entry(self) -> dict[str, Any]:
+        """The training's figures as plain JSON values, for a results-file entry (rounded as stored)."""
+        return {
+            "episodes_run": len(self.scores), "solved_episode": self.solved_episode,
+            "solved_minutes": round(self.solved_time / 60, 2) if self.solved_time is not None else None,
+            "wall_minutes": round(self.wall_time / 60, 2),
+            "best_mean100": round(max(self.means), 2) if self.means else None,
+            "scores": [round(s, 2) for s in self.scores], "minutes": [round(t / 60, 3) for t in self.times],
+            "checkpoint_episode": self.checkpoint_episode,
+            "selection": [[e, round(g, 2)] for e, g in self.selection], "stopped": self.interrupted,
+        }
 
 
 def solved_at(scores: list[float] | np.ndarray, bar: float = SOLVED_SCORE,
@@ -901,32 +926,6 @@ def evaluate(env: gym.Env | gym.vector.VectorEnv,
     return np.concatenate([rollout(env, policy, first) for first in range(seed, seed + n_episodes, n)])
 
 
-# --- showing and recording results ----------------------------------------------------
-def record_frames(env: gym.Env, policy: Callable[[np.ndarray], np.ndarray], n_steps: int,
-                  seed: int | None = None, every: int = 1) -> list[np.ndarray]:
-    """Frames of ``policy`` acting in ``env`` (made with ``render_mode="rgb_array"``).
-
-    Args:
-        env: A single env that renders rgb_array frames.
-        policy: Maps an observation (S,) to an action (A,).
-        n_steps: Env steps to run.
-        seed: Reset seed.
-        every: Keep one frame every ``every`` steps.
-
-    Returns:
-        The frames, each (H, W, 3) uint8.
-    """
-    obs, _ = env.reset(seed=seed)
-    frames = [env.render()]
-    for t in range(1, n_steps + 1):
-        obs, _, terminated, truncated, _ = env.step(policy(obs))
-        if t % every == 0:
-            frames.append(env.render())
-        if terminated or truncated:
-            break
-    return frames
-
-
 def greedy_policy(actor: Actor) -> Callable[[np.ndarray], np.ndarray]:
     """The actor as a numpy policy, without noise: states (S,) or (N, S) -> actions."""
     device = next(actor.parameters()).device
@@ -936,78 +935,3 @@ def greedy_policy(actor: Actor) -> Callable[[np.ndarray], np.ndarray]:
             return actor(torch.as_tensor(states, dtype=torch.float32, device=device)).cpu().numpy()
 
     return policy
-
-
-def plot_scores(result: TrainResult, path: str | os.PathLike | None = None, title: str = ""):
-    """Plot each episode's score, the 100-episode running mean, the bar at 30 and the solving episode.
-
-    Args:
-        result: What :func:`train` returned.
-        path: Where to save the figure as PNG (None: do not save).
-        title: Figure title.
-
-    Returns:
-        The matplotlib Figure.
-    """
-    import matplotlib.pyplot as plt
-
-    episodes = np.arange(1, len(result.scores) + 1)
-    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
-    ax.plot(episodes, result.scores, color="tab:blue", alpha=0.45, lw=1, label="episode score")
-    ax.plot(episodes, result.means, color="tab:blue", lw=2, label="mean of the last 100 episodes")
-    ax.axhline(SOLVED_SCORE, color="tab:red", ls="--", lw=1, label=f"solved: mean {SOLVED_SCORE:g}")
-    if result.solved_episode is not None:
-        ax.axvline(result.solved_episode, color="tab:green", ls=":", lw=1.5,
-                   label=f"solved at episode {result.solved_episode}")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("score")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    if path is not None:
-        _atomic_write(path, lambda f: fig.savefig(f, format="png"))
-    return fig
-
-
-def machine_info() -> str:
-    """A one-line description of this machine: CPU model, cores, torch threads."""
-    import platform
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, torch {torch.__version__} with {torch.get_num_threads()} threads"
-
-
-def save_gif(path: str | os.PathLike, frames: list[np.ndarray], fps: float = 12.5) -> None:
-    """Write ``frames`` (each (H, W, 3) uint8) as a looping GIF, atomically."""
-    import imageio.v3 as iio
-
-    _atomic_write(path, lambda f: iio.imwrite(f, np.stack(frames), extension=".gif",
-                                              duration=1000 / fps, loop=0))
-
-
-def save_result(path: str | os.PathLike, key: str, entry: dict[str, Any]) -> None:
-    """Store ``entry`` under ``key`` in the JSON results file at ``path``, atomically.
-
-    Other keys in the file are kept. Values must be plain JSON numbers, strings,
-    lists and dicts.
-    """
-    import fcntl
-    import json
-
-    path = os.fspath(path)
-    # A lock beside the file: two runs side by side that finish together must not lose each other's entry.
-    with open(path + ".lock", "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        data: dict[str, Any] = {}
-        if os.path.exists(path):
-            with open(path) as f:
-                data = json.load(f)
-        data[key] = entry
-        text = json.dumps(data, indent=1, sort_keys=True) + "\n"
-        _atomic_write(path, lambda f: f.write(text.encode()))

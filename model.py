@@ -24,7 +24,7 @@ OBS_CLIP = 5.0
 """Standardised observations are clipped to [-5, 5] (rare states must not swamp a layer)."""
 
 
-def init_layers(hidden: list[nn.Linear], final: nn.Linear, seed: int) -> None:
+def init_layers(hidden: list[nn.Linear], final: nn.Linear, seed: int, final_init: float = FINAL_INIT) -> None:
     """Initialise layers as in the DDPG paper, from a generator seeded with ``seed``.
 
     Uses its own ``torch.Generator``: torch's global generator is neither
@@ -32,8 +32,9 @@ def init_layers(hidden: list[nn.Linear], final: nn.Linear, seed: int) -> None:
 
     Args:
         hidden: Layers initialised from U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
-        final: Output layer, initialised from U(-3e-3, 3e-3).
+        final: Output layer, initialised from U(-final_init, final_init).
         seed: Seed of the initialisation.
+        final_init: Half-width of the output layer's uniform initialisation.
     """
     gen = torch.Generator().manual_seed(seed)
     with torch.no_grad():
@@ -41,8 +42,8 @@ def init_layers(hidden: list[nn.Linear], final: nn.Linear, seed: int) -> None:
             bound = 1.0 / math.sqrt(layer.in_features)  # fan-in: inputs, weight.size(1)
             layer.weight.uniform_(-bound, bound, generator=gen)
             layer.bias.uniform_(-bound, bound, generator=gen)
-        final.weight.uniform_(-FINAL_INIT, FINAL_INIT, generator=gen)
-        final.bias.uniform_(-FINAL_INIT, FINAL_INIT, generator=gen)
+        final.weight.uniform_(-final_init, final_init, generator=gen)
+        final.bias.uniform_(-final_init, final_init, generator=gen)
 
 
 def _linear(n_in: int, n_out: int) -> nn.Linear:
@@ -83,15 +84,16 @@ class Actor(_Normalised):
         seed: Seed of the weight initialisation (torch's global generator is untouched).
         fc1_units: Units of the first hidden layer.
         fc2_units: Units of the second hidden layer.
+        final_init: Half-width of the last layer's uniform initialisation.
     """
 
     def __init__(self, state_size: int, action_size: int, seed: int,
-                 fc1_units: int = 256, fc2_units: int = 128) -> None:
+                 fc1_units: int = 256, fc2_units: int = 128, final_init: float = FINAL_INIT) -> None:
         super().__init__(state_size)
         self.fc1 = _linear(state_size, fc1_units)
         self.fc2 = _linear(fc1_units, fc2_units)
         self.fc3 = _linear(fc2_units, action_size)
-        init_layers([self.fc1, self.fc2], self.fc3, seed)
+        init_layers([self.fc1, self.fc2], self.fc3, seed, final_init)
 
     def forward(self, state: torch.Tensor) -> torch.Tensor:
         """Map states (S,) or (B, S) to actions (A,) or (B, A) in [-1, 1]."""
@@ -119,16 +121,17 @@ class Critic(_Normalised):
         seed: Seed of the weight initialisation (torch's global generator is untouched).
         fcs1_units: Units of the first (state-only) hidden layer.
         fc2_units: Units of the second hidden layer.
+        final_init: Half-width of the last layer's uniform initialisation.
     """
 
     def __init__(self, state_size: int, action_size: int, seed: int,
-                 fcs1_units: int = 256, fc2_units: int = 128) -> None:
+                 fcs1_units: int = 256, fc2_units: int = 128, final_init: float = FINAL_INIT) -> None:
         super().__init__(state_size)
         self.action_size = action_size
         self.fcs1 = _linear(state_size, fcs1_units)
         self.fc2 = _linear(fcs1_units + action_size, fc2_units)
         self.fc3 = _linear(fc2_units, 1)
-        init_layers([self.fcs1, self.fc2], self.fc3, seed)
+        init_layers([self.fcs1, self.fc2], self.fc3, seed, final_init)
 
     def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Map states (S,) or (B, S) and actions (A,) or (B, A) to Q values (1,) or (B, 1)."""

@@ -34,7 +34,7 @@ import math
 import os
 import sys
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 # MuJoCo picks its OpenGL backend when it is first imported. On a Linux machine
 # with no display, EGL renders headless; set MUJOCO_GL yourself to override.
@@ -105,9 +105,41 @@ MAX_JOINT_SPEED = 7.0
 """Every hinge speed is clamped to this, in rad/s, after each tick (Unity's maxAngularVelocity)."""
 ARM_SPACING = 30.0
 """Distance between neighbouring shoulders when several arms share one model."""
+GOAL_OFF_RGBA = (0.25, 0.45, 0.95, 0.45)
+"""The goal's colour while the hand is outside it: translucent blue."""
+GOAL_ON_RGBA = (0.2, 0.95, 0.3, 0.8)
+"""The goal's colour on a frame where the hand touches it: bright green."""
+
+
+class ObsField(NamedTuple):
+    """One block of the observation: its name, columns ``start:stop``, meaning and unit."""
+
+    name: str
+    start: int
+    stop: int
+    meaning: str
+    unit: str
+
+
+OBS_LAYOUT: tuple[ObsField, ...] = (
+    ObsField("upper_arm_pos", 0, 3, "upper arm centre position x, y, z", "length"),
+    ObsField("upper_arm_quat", 3, 7, "upper arm orientation quaternion w, x, y, z", "-"),
+    ObsField("upper_arm_angvel", 7, 10, "upper arm angular velocity x, y, z", "rad/s"),
+    ObsField("upper_arm_vel", 10, 13, "upper arm centre linear velocity x, y, z", "length/s"),
+    ObsField("lower_arm_pos", 13, 16, "lower arm centre position x, y, z", "length"),
+    ObsField("lower_arm_quat", 16, 20, "lower arm orientation quaternion w, x, y, z", "-"),
+    ObsField("lower_arm_angvel", 20, 23, "lower arm angular velocity x, y, z", "rad/s"),
+    ObsField("lower_arm_vel", 23, 26, "lower arm centre linear velocity x, y, z", "length/s"),
+    ObsField("goal_pos", 26, 29, "goal centre position x, y, z", "length"),
+    ObsField("hand_pos", 29, 32, "hand position x, y, z", "length"),
+    ObsField("goal_speed", 32, 33, "goal speed (``goal_speed * u``)", "degrees/tick"),
+)
+"""The 33 observation columns, in order, as the class docstrings' tables list them (a test checks)."""
+OBS = {f.name: slice(f.start, f.stop) for f in OBS_LAYOUT}
+"""Each block's columns by name, e.g. ``obs[..., OBS["hand_pos"]]``."""
 
 _SEGMENTS = ("upper_arm", "lower_arm")
-_ARM_SENSOR_SIZE = OBS_SIZE - 1  # everything but the goal speed comes from sensors
+_ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
 
 
 def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81,
@@ -170,7 +202,8 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
         # (8 sin theta, 8 cos theta): Unity's formula, with its z as our y. Gravity
         # does no work on it; only the wobble's slide needs gravity compensation.
         goal = f"""
-        <geom name="goal_geom_{i}" type="sphere" size="{goal_radius}" mass="1" material="goal"/>
+        <geom name="goal_geom_{i}" type="sphere" size="{goal_radius}" mass="1"
+              rgba="{" ".join(map(str, GOAL_OFF_RGBA))}"/>
         <site name="goal_centre_{i}"/>"""
         if goal_lift:
             goal = f"""
@@ -195,8 +228,12 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
     <framepos name="hand_pos_{i}" objtype="site" objname="hand_{i}" {ref}/>""")
         touches.append(f"""
     <distance name="touch_gap_{i}" geom1="hand_geom_{i}" geom2="goal_geom_{i}" cutoff="{4 * REACH}"/>""")
+    # The camera looks down at 40 degrees on a point 3 below the shoulders, from a
+    # distance that just frames one arm's reach and its goal's circle (or the row of arms).
     centre = (num_arms - 1) * ARM_SPACING / 2
-    distance = 42.0 + 0.75 * (num_arms - 1) * ARM_SPACING
+    distance = 34.0 + 0.75 * (num_arms - 1) * ARM_SPACING
+    cos40, sin40 = math.cos(math.radians(40)), math.sin(math.radians(40))
+    cam_y, cam_z = -distance * cos40, -3.0 + distance * sin40
     return f"""<mujoco model="continuous_control_reacher_{num_arms}">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{TICK}" gravity="0 0 {gravity}" integrator="Euler">
@@ -218,14 +255,13 @@ def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81
     <material name="pivot" rgba=".5 .5 .5 1"/>
     <material name="arm" rgba=".85 .6 .3 1"/>
     <material name="hand" rgba=".9 .9 .9 1"/>
-    <material name="goal" rgba=".2 .9 .3 .45"/>
   </asset>
   <worldbody>
     <light name="sun" pos="{centre} -10 60" dir="0 0.2 -1" directional="true"/>
     <geom name="floor" type="plane" pos="{centre} 0 {-HAND_DEPTH - 2}"
           size="{centre + 30} 30 0.1" material="floor"/>
-    <camera name="overview" mode="fixed" pos="{centre} {-distance} {0.6 * distance - 6}"
-            xyaxes="1 0 0 0 0.5 0.866"/>{"".join(arms)}{"".join(goals)}
+    <camera name="overview" mode="fixed" pos="{centre} {cam_y:.4f} {cam_z:.4f}"
+            xyaxes="1 0 0 0 {sin40:.6f} {cos40:.6f}"/>{"".join(arms)}{"".join(goals)}
   </worldbody>
   <sensor>{"".join(sensors)}{"".join(touches)}
   </sensor>
@@ -284,7 +320,9 @@ class ArmPhysics:
         self._hand_site = ids(site, "hand")
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
+        self._goal_geom = ids(mujoco.mjtObj.mjOBJ_GEOM, "goal_geom")
         self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None  # mujoco.viewer's Handle, with render_mode "human"
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
         """Put every arm at rest, hanging straight down, and start the goals.
@@ -385,16 +423,41 @@ class ArmPhysics:
     def render(self, height: int, width: int) -> np.ndarray:
         """An RGB frame (height, width, 3) uint8 of the current state from the overview camera."""
         if self._renderer is None or (self._renderer.height, self._renderer.width) != (height, width):
-            self.close()
+            if self._renderer is not None:
+                self._renderer.close()
             self._renderer = mujoco.Renderer(self.model, height, width)
+        self._colour_goals()
         self._renderer.update_scene(self.data, camera="overview")
         return self._renderer.render()
 
+    def show(self, render_mode: str | None, height: int, width: int) -> np.ndarray | None:
+        """What an env's ``render()`` returns: a frame for ``"rgb_array"``; for ``"human"``, the live window updated."""
+        if render_mode == "rgb_array":
+            return self.render(height, width)
+        if render_mode == "human":
+            if self._viewer is None:
+                import mujoco.viewer  # imported only here: it needs a display
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False,
+                                                            show_right_ui=False)
+                self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+                self._viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+            self._colour_goals()
+            self._viewer.sync()
+        return None
+
+    def _colour_goals(self) -> None:
+        """Each goal lit up while its hand touches it (Unity's ``goalOn`` sphere), dim otherwise."""
+        self.model.geom_rgba[self._goal_geom] = np.where((self._gap < 0.0)[:, None], GOAL_ON_RGBA, GOAL_OFF_RGBA)
+
     def close(self) -> None:
-        """Free the renderer, if one was made."""
+        """Free the renderer and close the window, if either was made."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
 
     def touch_gaps(self) -> np.ndarray:
         """Distance from each hand's surface to its goal's surface, (N,); < 0 means touching.
@@ -455,7 +518,8 @@ class ReacherTask:
         deviation: Amplitude of the goal's vertical wobble (0 in the original).
         deviation_freq: Wobbles per revolution of the goal.
         gravity: Acceleration along world z, units/s^2.
-        max_episode_steps: Env steps until the episode is truncated.
+        max_episode_steps: Env steps until the episode is truncated; None: never
+            (a single env leaves its limit to Gymnasium's ``TimeLimit``).
     """
 
     def __init__(
@@ -466,7 +530,7 @@ class ReacherTask:
         deviation: float,
         deviation_freq: float,
         gravity: float,
-        max_episode_steps: int,
+        max_episode_steps: int | None,
     ) -> None:
         for name, value in (("goal_size", goal_size), ("goal_speed", goal_speed),
                             ("deviation", deviation), ("deviation_freq", deviation_freq)):
@@ -476,8 +540,8 @@ class ReacherTask:
             raise ValueError("goal_size must be > 0, got 0")
         if not (isinstance(gravity, (int, float)) and math.isfinite(gravity)):
             raise ValueError(f"gravity must be a finite number, got {gravity!r}")
-        if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, int) \
-                or max_episode_steps < 1:
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
+                                              or not isinstance(max_episode_steps, int) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
         self.physics = ArmPhysics(num_arms, goal_size, gravity, goal_lift=deviation > 0)
         self.num_arms = num_arms
@@ -516,7 +580,7 @@ class ReacherTask:
 
         Returns:
             observations (N, 33) float32, rewards (N,) float64, and whether the
-            time limit truncated the episode (of every arm).
+            time limit (if the task has one) truncated the episode (of every arm).
         """
         self.physics.set_actions(actions)
         # Unity moves the goal, runs a physics tick, then tests the trigger. Here
@@ -525,7 +589,8 @@ class ReacherTask:
         touching = self.physics.advance(TICKS_PER_STEP, self._lift_goals if self.deviation else None)
         rewards = REWARD_PER_TICK * touching
         self.elapsed += 1
-        return self._observe(), rewards, self.elapsed >= self.max_episode_steps
+        limit = self.max_episode_steps
+        return self._observe(), rewards, limit is not None and self.elapsed >= limit
 
     def _lift_goals(self) -> None:
         """Later ML-Agents versions wobble the goal up and down as it goes round."""
@@ -540,10 +605,10 @@ class ReacherTask:
 
 
 # --- Rewards from observations alone, and goal relabelling --------------------------
-# Observation columns used below (see ReacherEnv's table).
-_LOWER_POS, _LOWER_ANGVEL, _LOWER_VEL = slice(13, 16), slice(20, 23), slice(23, 26)
-_GOAL_POS, _HAND_POS = slice(26, 29), slice(29, 32)
-_GOAL_SPEED = _ARM_SENSOR_SIZE  # the column ReacherTask._observe writes after the sensors
+# Observation columns used below (OBS_LAYOUT).
+_LOWER_POS, _LOWER_ANGVEL, _LOWER_VEL = OBS["lower_arm_pos"], OBS["lower_arm_angvel"], OBS["lower_arm_vel"]
+_GOAL_POS, _HAND_POS = OBS["goal_pos"], OBS["hand_pos"]
+_GOAL_SPEED = OBS["goal_speed"].start  # the column ReacherTask._observe writes after the sensors
 _TICKS = np.arange(1, TICKS_PER_STEP + 1)[:, None]  # (ticks, 1): 1, 2, 3, 4
 _F = _TICKS[:, :, None] / TICKS_PER_STEP  # (ticks, 1, 1): how far through the step each tick ends
 # Cubic Hermite basis at those points: weights of the start position, start velocity, end position, end velocity.
@@ -663,31 +728,19 @@ def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     return a
 
 
+RENDER_MODES = ["human", "rgb_array"]
+
+
 def _check_render(render_mode: str | None, width: int, height: int) -> None:
-    if render_mode not in (None, "rgb_array"):
-        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+    if render_mode not in (None, *RENDER_MODES):
+        raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', got {render_mode!r}")
+    if render_mode == "human" and sys.platform.startswith("linux") \
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise RuntimeError("render_mode='human' opens a window, and this machine has no display (DISPLAY is "
+                           "not set); use render_mode='rgb_array' for frames, e.g. a video")
     for name, value in (("width", width), ("height", height)):
         if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 1280:
             raise ValueError(f"{name} must be an integer in [16, 1280], got {value!r}")
-
-_ARGS_DOC = """
-    Args:
-        goal_size: Goal diameter in Unity units (5): the goal sphere's radius is
-            ``goal_size * 0.5`` (2.5); the hand touches it when the centres are
-            closer than that plus ``HAND_RADIUS`` (1).
-        goal_speed: The goal's angle changes by ``goal_speed * u`` degrees each
-            tick, ``u ~ U(-1, 1)`` drawn at reset (default 1).
-        deviation: Amplitude of a vertical wobble of the goal, as in later
-            ML-Agents versions (default 0, the original's flat circle).
-        deviation_freq: Wobbles per revolution (default 0).
-        gravity: Acceleration along world z in units/s^2 (default -9.81).
-        max_episode_steps: Env steps until truncation (default 1000).
-        render_mode: None or ``"rgb_array"`` (frames from a camera that
-            frames the arm and its goal; headless through EGL).
-        width: Width of rendered frames in pixels (default 480).
-        height: Height of rendered frames in pixels (default 480).
-"""
-
 
 class ReacherEnv(gym.Env):
     """One double-jointed arm that must keep its hand in a moving goal.
@@ -745,11 +798,29 @@ class ReacherEnv(gym.Env):
 
     ## Episode End
     Never terminated (no failure state). Truncated after 1000 steps (80 s of
-    simulated time).
+    simulated time) by the ``TimeLimit`` that ``gym.make`` adds.
 
     ## Arguments
-    See below; invalid values raise ``ValueError``.
-    {args}
+    Invalid values raise ``ValueError``.
+
+    - ``goal_size``: goal diameter in Unity units (5): the goal sphere's radius
+      is ``goal_size * 0.5`` (2.5); the hand touches it when the centres are
+      closer than that plus ``HAND_RADIUS`` (1).
+    - ``goal_speed``: the goal's angle changes by ``goal_speed * u`` degrees each
+      tick, ``u ~ U(-1, 1)`` drawn at reset (default 1).
+    - ``deviation``: amplitude of a vertical wobble of the goal, as in later
+      ML-Agents versions (default 0, the original's flat circle).
+    - ``deviation_freq``: wobbles per revolution (default 0).
+    - ``gravity``: acceleration along world z in units/s^2 (default -9.81).
+    - ``render_mode``: None, ``"rgb_array"`` (frames from a camera that frames
+      the arm and its goal's circle; headless through EGL) or ``"human"`` (a
+      live window, MuJoCo's viewer; needs a display).
+    - ``width``, ``height``: size of rendered frames in pixels (default 480).
+
+    The episode length is not an argument of the env: ``gym.make`` wraps it in
+    Gymnasium's ``TimeLimit``, 1000 steps unless ``max_episode_steps`` says
+    otherwise (``gym.make(ENV_ID, max_episode_steps=1500)``). Built directly,
+    ``ReacherEnv()`` never truncates, as Gymnasium's MuJoCo envs.
     ## Differences from the original
     | what          | Unity ML-Agents 0.4                 | here                                  |
     |---------------|-------------------------------------|---------------------------------------|
@@ -773,7 +844,7 @@ class ReacherEnv(gym.Env):
     (0.0 to 0.5 in public runs) and a hand-written controller about 38.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": int(1 / (TICK * TICKS_PER_STEP))}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": int(1 / (TICK * TICKS_PER_STEP))}
 
     def __init__(
         self,
@@ -782,14 +853,13 @@ class ReacherEnv(gym.Env):
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
         gravity: float = -9.81,
-        max_episode_steps: int = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
     ) -> None:
         _check_render(render_mode, width, height)
-        self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq,
-                                gravity, max_episode_steps)
+        # No limit of its own: gym.make's TimeLimit is the one mechanism (issue: two limits disagreed).
+        self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq, gravity, None)
         self.render_mode = render_mode
         self._render_size = (height, width)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32)
@@ -806,6 +876,8 @@ class ReacherEnv(gym.Env):
         super().reset(seed=seed)
         obs = self.task.reset([self.np_random])
         self._started = True
+        if self.render_mode == "human":
+            self.render()
         return obs[0], {}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -814,20 +886,17 @@ class ReacherEnv(gym.Env):
             raise RuntimeError("step() called before reset(): call env.reset() first")
         a = _check_actions(action, (ACTION_SIZE,))
         obs, rewards, truncated = self.task.step(a[None, :])
+        if self.render_mode == "human":
+            self.render()
         return obs[0], float(rewards[0]), False, truncated, {}
 
     def render(self) -> np.ndarray | None:
-        """An RGB frame (height, width, 3) uint8 from the overview camera, or None without rgb_array."""
-        if self.render_mode != "rgb_array":
-            return None
-        return self.physics.render(*self._render_size)
+        """An RGB frame (height, width, 3) uint8 with rgb_array; with human, the window is updated (None)."""
+        return self.physics.show(self.render_mode, *self._render_size)
 
     def close(self) -> None:
         """Free the renderer."""
         self.physics.close()
-
-
-ReacherEnv.__doc__ = ReacherEnv.__doc__.replace("{args}", _ARGS_DOC.strip())
 
 
 class ReacherVectorEnv(VectorEnv):
@@ -843,10 +912,14 @@ class ReacherVectorEnv(VectorEnv):
 
     Args:
         num_envs: Number of arms N (default 20), at least 1.
-        {args}
+        max_episode_steps: Env steps until every arm is truncated (default 1000;
+            ``gym.make_vec(..., max_episode_steps=...)`` passes it here, as a
+            vector env has no ``TimeLimit`` wrapper).
+        goal_size, goal_speed, deviation, deviation_freq, gravity, render_mode,
+            width, height: As :class:`ReacherEnv`'s (see its Arguments).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": ReacherEnv.metadata["render_fps"],
+    metadata = {"render_modes": RENDER_MODES, "render_fps": ReacherEnv.metadata["render_fps"],
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
@@ -914,21 +987,17 @@ class ReacherVectorEnv(VectorEnv):
             return obs, np.zeros(self.num_envs), no, no.copy(), {}
         obs, rewards, truncated = self.task.step(a)
         self._needs_reset = truncated
+        if self.render_mode == "human":
+            self.render()
         return obs, rewards, no, np.full(self.num_envs, truncated), {}
 
     def render(self) -> np.ndarray | None:
-        """An RGB frame (height, width, 3) uint8 from the overview camera, or None without rgb_array."""
-        if self.render_mode != "rgb_array":
-            return None
-        return self.physics.render(*self._render_size)
+        """An RGB frame (height, width, 3) uint8 with rgb_array; with human, the window is updated (None)."""
+        return self.physics.show(self.render_mode, *self._render_size)
 
     def close(self, **kwargs: Any) -> None:
         """Free the renderer."""
         self.physics.close()
-
-
-ReacherVectorEnv.__doc__ = ReacherVectorEnv.__doc__.replace(
-    "{args}", _ARGS_DOC.replace("    Args:\n", "").strip())
 
 
 def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd: float = 12.0) -> np.ndarray:

@@ -3,8 +3,11 @@
 Side by side in one process, at the same batch size and network sizes:
 
 - ours: ``ReplayBuffer.sample`` (numpy ring buffer, one gather per batch) + ``Agent.learn``
-  (the batch standardised once, gradients through ``autograd.grad``, ``LeanAdam`` (the fused
-  Adam kernel without torch.optim's bookkeeping), a fused soft update);
+  (the batch standardised once, gradients through ``autograd.grad``, ``torch.optim.Adam``
+  with ``fused=True``, a fused soft update);
+- ours with ``LeanAdam``: the same, but each Adam step a direct call of the private
+  ``torch._fused_adam_`` (the same kernel without torch.optim's bookkeeping), as agent.py
+  did before: kept here only to show what the public API costs;
 - baseline: the course template's way: a deque of namedtuples sampled with
   ``random.sample`` and stacked sample by sample with ``np.vstack``, full backward
   passes, and a Python loop over parameters for the soft update;
@@ -35,6 +38,7 @@ import torch.nn.functional as F  # noqa: E402
 
 import agent as A  # noqa: E402
 import reacher_env  # noqa: E402
+import results  # noqa: E402
 
 S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])
@@ -90,6 +94,25 @@ class TemplateLearner:
         tau = self.cfg.tau
         for target_param, local_param in zip(target.parameters(), local.parameters(), strict=True):
             target_param.data.copy_(tau * local_param.data + (1.0 - tau) * target_param.data)
+
+
+class LeanAdam:
+    """Adam through the private fused kernel, stepped from ``.grad``; benchmark-only (a private API)."""
+
+    def __init__(self, params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) -> None:
+        self.param_groups = [{"params": list(params)}]
+        self.lr, self.weight_decay = lr, weight_decay
+        self.exp_avgs = [torch.zeros_like(p) for p in params]
+        self.exp_avg_sqs = [torch.zeros_like(p) for p in params]
+        self.steps = [torch.zeros(()) for _ in params]
+
+    @torch.no_grad()
+    def step(self) -> None:
+        params = self.param_groups[0]["params"]
+        torch._foreach_add_(self.steps, 1)
+        torch._fused_adam_(params, [p.grad for p in params], self.exp_avgs, self.exp_avg_sqs, [], self.steps,
+                           lr=self.lr, beta1=0.9, beta2=0.999, weight_decay=self.weight_decay, eps=1e-8,
+                           amsgrad=False, maximize=False, grad_scale=None, found_inf=None)
 
 
 def gemm_floor(cfg: A.DDPGConfig, n: int) -> float:
@@ -155,6 +178,10 @@ def main() -> None:
 
     ours = A.Agent(S, ACT, cfg, device)
     ours.memory.add(*data)
+    lean = A.Agent(S, ACT, cfg, device)
+    lean.memory.add(*data)
+    lean.actor_optimizer = LeanAdam(lean._actor_params, cfg.lr_actor)
+    lean.critic_optimizer = LeanAdam(lean._critic_params, cfg.lr_critic, cfg.weight_decay)
     base = TemplateLearner(cfg, device)
     for i in range(n_fill):
         base.add(data[0][i], data[1][i], float(data[2][i]), data[3][i], bool(data[4][i]))
@@ -164,24 +191,30 @@ def main() -> None:
         for _ in range(args.updates):
             ours.learn(ours.memory.sample(cfg.batch_size))
 
+    def run_lean():
+        for _ in range(args.updates):
+            lean.learn(lean.memory.sample(cfg.batch_size))
+
     def run_base():
         for _ in range(args.updates):
             base.learn(base.sample())
 
-    best = {"ours": 0.0, "baseline": 0.0}
-    for _ in range(args.repeats):  # interleaved, so both see the same machine load
-        for name, fn in (("ours", run_ours), ("baseline", run_base)):
+    best = {"ours": 0.0, "lean": 0.0, "baseline": 0.0}
+    for _ in range(args.repeats):  # interleaved, so all see the same machine load
+        for name, fn in (("ours", run_ours), ("lean", run_lean), ("baseline", run_base)):
             t0 = time.perf_counter()
             fn()
             best[name] = max(best[name], args.updates / (time.perf_counter() - t0))
     floor = min(gemm_floor(cfg, args.updates) for _ in range(args.repeats))
-    print(f"machine: {A.machine_info()}")
+    print(f"machine: {results.machine_info()}")
     print(f"batch {cfg.batch_size}, actor {cfg.actor_units}, critic {cfg.critic_units}, "
           f"best of {args.repeats} x {args.updates} updates")
     print(f"baseline (course template style) {best['baseline']:8.1f} updates/s "
           f"{1e3 / best['baseline']:6.2f} ms/update")
     print(f"ours (Agent.learn + sample)      {best['ours']:8.1f} updates/s {1e3 / best['ours']:6.2f} ms/update"
           f"   speed-up {best['ours'] / best['baseline']:.2f}x (target 2x)")
+    print(f"ours with LeanAdam (private API) {best['lean']:8.1f} updates/s {1e3 / best['lean']:6.2f} ms/update"
+          f"   {best['lean'] / best['ours']:.3f}x torch.optim.Adam(fused=True)")
     print(f"matrix products alone (floor)    {1 / floor:8.1f} updates/s {1e3 * floor:6.2f} ms/update"
           f"   ours is {1e3 / best['ours'] / (1e3 * floor):.2f}x the floor")
 

@@ -13,7 +13,6 @@ under ``sb3/<algo>/seed<seed>``.
 from __future__ import annotations
 
 import argparse
-import datetime
 import os
 import sys
 import time
@@ -25,6 +24,7 @@ import torch  # noqa: E402
 
 import agent as A  # noqa: E402
 import reacher_env  # noqa: E402
+import results  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -76,12 +76,12 @@ def main() -> None:
                  "best_mean100": round(max(means), 2) if means else None,
                  "last10_mean": round(sum(scores[-10:]) / max(1, len(scores[-10:])), 2),
                  "scores": [round(s, 2) for s in scores], "minutes": [round(t / 60, 3) for t in stop.times],
-                 "machine": A.machine_info(), "command": " ".join(["python benchmarks/bench_sb3.py", *sys.argv[1:]]),
-                 "date": datetime.date.today().isoformat(), "defaults": True}
-        A.save_result(args.results, f"sb3/{name}/seed{args.seed}", entry)
+                 "defaults": True,
+                 **results.provenance(" ".join(["python benchmarks/bench_sb3.py", *sys.argv[1:]]))}
+        results.save_result(args.results, f"sb3/{name}/seed{args.seed}", entry)
         print(f"SB3 {name}: {len(scores)} episodes in {wall / 60:.1f} min, solved at {solved}, "
               f"last 10 episodes mean {entry['last10_mean']}, best mean100 {entry['best_mean100']}", flush=True)
-    print(f"machine: {A.machine_info()}")
+    print(f"machine: {results.machine_info()}")
 
 
 if __name__ == "__main__":

@@ -15,10 +15,9 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
-import datetime
+import functools
 import os
 import signal
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -30,6 +29,7 @@ from torch import nn  # noqa: E402
 import agent as A  # noqa: E402
 import model  # noqa: E402
 import reacher_env  # noqa: E402
+import results  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -41,11 +41,11 @@ class InputActionCritic(model.Critic):
     """
 
     def __init__(self, state_size: int, action_size: int, seed: int,
-                 fcs1_units: int = 256, fc2_units: int = 128) -> None:
-        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units)
+                 fcs1_units: int = 256, fc2_units: int = 128, final_init: float = model.FINAL_INIT) -> None:
+        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units, final_init)
         self.fcs1 = model._linear(state_size + action_size, fcs1_units)
         self.fc2 = model._linear(fcs1_units, fc2_units)
-        model.init_layers([self.fcs1, self.fc2], self.fc3, seed)
+        model.init_layers([self.fcs1, self.fc2], self.fc3, seed, final_init)
 
     def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         x = torch.relu(self.fcs1(torch.cat((z, action), dim=-1)))
@@ -59,8 +59,8 @@ class LayerNormActor(model.Actor):
     """
 
     def __init__(self, state_size: int, action_size: int, seed: int,
-                 fc1_units: int = 256, fc2_units: int = 128) -> None:
-        super().__init__(state_size, action_size, seed, fc1_units, fc2_units)
+                 fc1_units: int = 256, fc2_units: int = 128, **kwargs: float) -> None:
+        super().__init__(state_size, action_size, seed, fc1_units, fc2_units, **kwargs)
         self.ln1, self.ln2 = nn.LayerNorm(fc1_units), nn.LayerNorm(fc2_units)
 
     def from_standardised(self, z: torch.Tensor) -> torch.Tensor:
@@ -73,21 +73,14 @@ class LayerNormCritic(model.Critic):
     """A probe, not the project's critic: LayerNorm after each hidden Linear, before its ReLU."""
 
     def __init__(self, state_size: int, action_size: int, seed: int,
-                 fcs1_units: int = 256, fc2_units: int = 128) -> None:
-        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units)
+                 fcs1_units: int = 256, fc2_units: int = 128, **kwargs: float) -> None:
+        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units, **kwargs)
         self.ln1, self.ln2 = nn.LayerNorm(fcs1_units), nn.LayerNorm(fc2_units)
 
     def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         xs = torch.relu(self.ln1(self.fcs1(z)))
         x = torch.relu(self.ln2(self.fc2(torch.cat((xs, action), dim=-1))))
         return self.fc3(x)
-
-
-def git_commit() -> str:
-    """The checkout's commit, with ``+dirty`` when tracked files differ from it."""
-    def git(*a: str) -> str:
-        return subprocess.run(["git", *a], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
-    return git("rev-parse", "HEAD") + ("+dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
 
 
 def make_env(arms: int) -> gym.Env | gym.vector.VectorEnv:
@@ -101,6 +94,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--arms", type=int, default=1)
     parser.add_argument("--episodes", type=int, default=300)
+    parser.add_argument("--preset", default="default", choices=sorted(A.PRESETS),
+                        help="named config (agent.PRESETS) that --set overrides")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--label", default="", help="suffix of the results key, for variants")
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
@@ -118,14 +113,17 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
+    actor_class, critic_class = model.Actor, model.Critic
     if args.critic == "action-at-input":
-        A.Critic = InputActionCritic  # the Agent builds its critic and target from this name
+        critic_class = InputActionCritic
     if args.layer_norm:
         if args.critic != "paper":
             parser.error("--layer-norm is a probe of the paper's critic; leave --critic out")
-        A.Actor, A.Critic = LayerNormActor, LayerNormCritic
+        actor_class, critic_class = LayerNormActor, LayerNormCritic
+    final_init = model.FINAL_INIT if args.final_init is None else args.final_init
     if args.final_init is not None:
-        model.FINAL_INIT = args.final_init  # init_layers reads it at each network's construction
+        actor_class = functools.partial(actor_class, final_init=final_init)
+        critic_class = functools.partial(critic_class, final_init=final_init)
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)
@@ -135,11 +133,11 @@ def main() -> None:
     # A stop by `kill` (SIGTERM), as by Ctrl-C, ends train() cleanly: the run so far is recorded, flagged.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     for seed in args.seeds:
-        base = A.DDPGConfig() if args.arms == 1 else A.DDPGConfig.for_arms(args.arms)
-        cfg = dataclasses.replace(base, seed=seed, **overrides)
+        cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make_env(args.arms)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.relabel_goals)
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.relabel_goals,
+                        actor_class=actor_class, critic_class=critic_class)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
@@ -147,27 +145,19 @@ def main() -> None:
         result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
         evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)  # after a stop too: quick
         entry = {
-            "seed": seed, "arms": args.arms, "episodes_run": len(result.scores),
-            "solved_episode": result.solved_episode,
-            "solved_minutes": round(result.solved_time / 60, 2) if result.solved_time else None,
-            "wall_minutes": round(result.wall_time / 60, 2),
-            "best_mean100": round(max(result.means), 2), "eval_mean": round(float(evaluation.mean()), 2),
-            "eval_std": round(float(evaluation.std()), 2), "scores": [round(s, 2) for s in result.scores],
-            "minutes": [round(t / 60, 3) for t in result.times],
-            "machine": A.machine_info(), "date": datetime.date.today().isoformat(),
-            "overrides": overrides, "config": dataclasses.asdict(cfg), "critic": args.critic,
-            "layer_norm": args.layer_norm,
-            "final_init": model.FINAL_INIT,
-            "command": " ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
-            "commit": git_commit(), "stopped": result.interrupted,
+            "seed": seed, "arms": args.arms, **result.to_entry(),
+            "eval_mean": round(float(evaluation.mean()), 2), "eval_std": round(float(evaluation.std()), 2),
+            "preset": args.preset, "overrides": overrides, "config": dataclasses.asdict(cfg),
+            "critic": args.critic, "layer_norm": args.layer_norm, "final_init": final_init,
+            **results.provenance(" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]])),
         }
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
-        A.save_result(args.results, key, entry)
+        results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "
               f"{entry['solved_minutes']} min (ran {len(result.scores)} episodes, {entry['wall_minutes']} min), "
               f"best mean100 {entry['best_mean100']}, eval {entry['eval_mean']} +- {entry['eval_std']}",
               flush=True)
-    print(f"machine: {A.machine_info()}")
+    print(f"machine: {results.machine_info()}")
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import gymnasium as gym
@@ -208,9 +209,9 @@ def test_learn_is_the_textbook_ddpg_update():
     batch = agent.memory.sample(128)
     seen = {}
     for name in ("critic", "actor"):
-        opt = getattr(agent, f"{name}_optimizer")
-        opt.step = lambda grads, name=name, step=opt.step: (seen.setdefault(name, [g.clone() for g in grads]),
-                                                           step(grads))
+        opt = getattr(agent, f"{name}_optimizer")  # what the optimiser steps with, after clipping
+        grads_now = lambda opt=opt: [p.grad.clone() for p in opt.param_groups[0]["params"]]  # noqa: E731
+        opt.step = lambda name=name, step=opt.step, now=grads_now: (seen.setdefault(name, now()), step())
     agent.learn(batch)
     s, a, r, s2, term, _ = batch
     with torch.no_grad():
@@ -235,32 +236,48 @@ def test_learn_is_the_textbook_ddpg_update():
             assert torch.allclose(t, t0 + cfg.tau * (p - t0), atol=1e-7)
 
 
-@pytest.mark.parametrize("weight_decay", [0.0, 0.01])
-def test_lean_adam_is_torch_adam(weight_decay):
-    ours, theirs = Actor(5, 2, 0, 8, 8), Actor(5, 2, 0, 8, 8)
-    lean = A.LeanAdam(ours.parameters(), lr=1e-2, weight_decay=weight_decay)
-    adam = torch.optim.Adam(theirs.parameters(), lr=1e-2, weight_decay=weight_decay, fused=True)
-    gen = torch.Generator().manual_seed(0)
-    for _ in range(5):
-        grads = [torch.randn(p.shape, generator=gen) for p in ours.parameters()]
-        lean.step(grads)
-        for p, g in zip(theirs.parameters(), grads, strict=True):
-            p.grad = g.clone()
-        adam.step()
-    assert all(torch.equal(p, q) for p, q in zip(ours.parameters(), theirs.parameters(), strict=True))
+def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
+    cfg = A.DDPGConfig(seed=0, gamma=0.5, twin_critics=True, policy_delay=2, actor_units=(8, 8), critic_units=(8, 8))
+    agent = A.Agent(33, 4, cfg)
+    with torch.no_grad():
+        for net, q in ((agent.critic_target, 10.0), (agent.critic2_target, 4.0)):
+            net.fc3.weight.zero_()
+            net.fc3.bias.fill_(q)
+    target = agent.td_target(torch.ones(2, 1), torch.zeros(2, 33), torch.zeros(2, 1))
+    assert torch.allclose(target, torch.full((2, 1), 1.0 + 0.5 * 4.0))  # the smaller of 10 and 4
+    # Policy delay: the first update changes the critics only, the second the actor and all targets.
+    fill(agent.memory, 200, np.random.default_rng(0))
+    batch = agent.memory.sample(32)
+    actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic2_target.state_dict())
+    critic2_0 = copy.deepcopy(agent.critic2.state_dict())
+    _, actor_loss = agent.learn(batch)
+    assert torch.isnan(actor_loss)
+    assert all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
+    assert all(torch.equal(v, agent.critic2_target.state_dict()[k]) for k, v in target0.items())
+    assert not all(torch.equal(v, agent.critic2.state_dict()[k]) for k, v in critic2_0.items())
+    _, actor_loss = agent.learn(batch)
+    assert not torch.isnan(actor_loss)
+    assert not all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
+    assert not all(torch.equal(v, agent.critic2_target.state_dict()[k]) for k, v in target0.items())
 
 
-def test_clip_grad_norm_is_torchs():
-    gen = torch.Generator().manual_seed(0)
-    grads = [torch.randn(4, 3, generator=gen), torch.randn(7, generator=gen)]
-    params = [torch.zeros_like(g, requires_grad=True) for g in grads]
-    for p, g in zip(params, grads, strict=True):
-        p.grad = g.clone()
-    expected = torch.nn.utils.clip_grad_norm_(params, 0.5, foreach=True)
-    norm = A.clip_grad_norm(grads, 0.5)
-    assert torch.equal(norm, expected)
-    assert all(torch.equal(p.grad, g) for p, g in zip(params, grads, strict=True))
-    assert float(torch.linalg.vector_norm(torch.cat([g.ravel() for g in grads]))) == pytest.approx(0.5, rel=1e-4)
+def test_target_smoothing_noise_is_clipped_and_seeded():
+    cfg = A.DDPGConfig(seed=0, target_noise=10.0, target_noise_clip=0.3, actor_units=(8, 8), critic_units=(8, 8))
+    agent = A.Agent(3, 1, cfg)
+    seen = []
+    head = agent.critic_target.from_standardised
+    agent.critic_target.from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
+    z = torch.zeros(1000, 3)
+    agent._target_q(z)
+    clean = agent.actor_target.from_standardised(z)
+    offsets = seen[0] - clean
+    # std 10 and a clip at 0.3: nearly every draw is clipped
+    assert offsets.abs().max() <= 0.3 + 1e-6 and (offsets.abs() > 0.29).float().mean() > 0.9
+    again = A.Agent(3, 1, cfg)
+    again.critic_target.from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
+    again._target_q(z)
+    assert torch.equal(seen[0], seen[1])  # the same seed draws the same noise
+
 
 
 def test_soft_update_tau_one_copies_tau_zero_keeps():
@@ -297,7 +314,7 @@ def test_terminal_cuts_bootstrap_truncation_does_not():
     assert target[0, 0] == pytest.approx(1.0)  # terminal: r only
     assert target[1, 0] == pytest.approx(1.0 + 0.9 * 10.0)  # not terminal (e.g. truncated)
     # train() stores `terminated`, not `truncated`: the time limit never marks a terminal.
-    env = reacher_env.ReacherEnv(max_episode_steps=20)
+    env = gym.make(reacher_env.ENV_ID, max_episode_steps=20)
     agent = A.Agent(33, 4, tiny_config())
     A.train(env, agent, n_episodes=2, checkpoint_dir=None, progress=False)
     assert len(agent.memory) == 40 and not agent.memory.terminals.any()
@@ -415,7 +432,7 @@ def tiny_config(**kw) -> A.DDPGConfig:
 
 def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     def run(d):
-        env = reacher_env.ReacherEnv(max_episode_steps=60)
+        env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
         agent = A.Agent(33, 4, tiny_config())
         return A.train(env, agent, n_episodes=12, checkpoint_dir=d, progress=False), agent
 
@@ -435,7 +452,7 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
 
 
 def test_train_keeps_the_best_greedy_policy_on_the_selection_env(tmp_path):
-    env = reacher_env.ReacherEnv(max_episode_steps=60)
+    env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
     select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=60)
     agent = A.Agent(33, 4, tiny_config())
     result = A.train(env, agent, n_episodes=7, checkpoint_dir=tmp_path, progress=False, select_env=select,
@@ -461,7 +478,7 @@ def test_train_on_vector_env_stores_every_arm():
 
 
 def test_train_stops_cleanly_on_ctrl_c(tmp_path):
-    env = reacher_env.ReacherEnv(max_episode_steps=50)
+    env = gym.make(reacher_env.ENV_ID, max_episode_steps=50)
     agent = A.Agent(33, 4, tiny_config())
     calls = {"n": 0}
     original = agent.step
@@ -480,7 +497,7 @@ def test_train_stops_cleanly_on_ctrl_c(tmp_path):
 
 def test_evaluate_single_and_vector_agree():
     actor = Actor(33, 4, seed=0)
-    single = A.evaluate(reacher_env.ReacherEnv(max_episode_steps=50), actor, n_episodes=4, seed=20)
+    single = A.evaluate(gym.make(reacher_env.ENV_ID, max_episode_steps=50), actor, n_episodes=4, seed=20)
     vector = A.evaluate(reacher_env.ReacherVectorEnv(num_envs=4, max_episode_steps=50), actor,
                         n_episodes=4, seed=20)
     assert single.shape == (4,)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -141,21 +143,21 @@ def test_touch_test_matches_hand_goal_distance():
 
 
 def test_random_policy_scores_below_one():
-    env = R.ReacherEnv()
+    env = gym.make(R.ENV_ID)
     rng = np.random.default_rng(0)
     scores = [run_episode(env, lambda: rng.uniform(-1, 1, 4), seed) for seed in range(20)]
     assert np.mean(scores) < 1.0
 
 
 def test_jacobian_controller_solves_the_task():
-    env = R.ReacherEnv()
-    phys = env.physics
+    env = gym.make(R.ENV_ID)
+    phys = env.unwrapped.physics
     scores = [run_episode(env, lambda: R.jacobian_controller(phys), 1000 + s) for s in range(20)]
     assert np.mean(scores) >= 35.0, scores
 
 
 def test_bang_bang_is_stable_and_within_reach():
-    env = R.ReacherEnv()
+    env = gym.make(R.ENV_ID)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
     worst_reach = 0.0
@@ -170,7 +172,7 @@ def test_bang_bang_is_stable_and_within_reach():
             env.reset()
     assert np.all(np.isfinite(obs))
     assert worst_reach <= R.REACH + 1e-4
-    assert np.abs(env.physics.data.qvel[:4]).max() < 50
+    assert np.abs(env.unwrapped.physics.data.qvel[:4]).max() < 50
 
 
 def test_bad_actions():
@@ -193,10 +195,92 @@ def test_bad_actions():
 
 @pytest.mark.parametrize("kwargs", [dict(goal_size=-1), dict(goal_size=0), dict(goal_speed=-1),
                                     dict(gravity=float("nan")), dict(deviation=-0.5),
-                                    dict(render_mode="human"), dict(max_episode_steps=0)])
+                                    dict(render_mode="window")])
 def test_bad_options(kwargs):
     with pytest.raises(ValueError):
         R.ReacherEnv(**kwargs)
+    with pytest.raises(ValueError):
+        R.ReacherVectorEnv(num_envs=2, **kwargs)
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        R.ReacherVectorEnv(num_envs=2, max_episode_steps=0)
+
+
+def episode_length(env) -> int:
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        steps += 1
+        *_, terminated, truncated, _ = env.step(env.action_space.sample())
+        if np.any(terminated) or np.any(truncated):
+            return steps
+
+
+@pytest.mark.parametrize("limit", [None, 200, 1500])
+def test_one_time_limit_single_and_vector(limit):
+    kwargs = {} if limit is None else {"max_episode_steps": limit}
+    expected = limit or R.MAX_EPISODE_STEPS
+    assert episode_length(gym.make(R.ENV_ID, **kwargs)) == expected
+    assert episode_length(gym.make_vec(R.ENV_ID, num_envs=2, vectorization_mode="vector_entry_point",
+                                       **kwargs)) == expected
+
+
+def test_human_render_mode_is_listed_and_needs_a_display(monkeypatch):
+    for cls in (R.ReacherEnv, R.ReacherVectorEnv):
+        assert cls.metadata["render_modes"] == ["human", "rgb_array"] and cls.metadata["render_fps"] == 12
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="rgb_array"):
+        gym.make(R.ENV_ID, render_mode="human")
+    with pytest.raises(RuntimeError, match="no display"):
+        R.ReacherVectorEnv(num_envs=2, render_mode="human")
+
+
+def test_import_survives_stripped_docstrings():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-OO", "-c", "import reacher_env; print(reacher_env.ReacherEnv.__doc__)"],
+                         capture_output=True, text=True, cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert out.returncode == 0 and out.stdout.strip() == "None", out.stderr
+
+
+def test_docstring_tables_follow_the_observation_layout():
+    doc = R.ReacherEnv.__doc__
+    fields = list(R.OBS_LAYOUT)
+    assert fields[0].start == 0 and fields[-1].stop == R.OBS_SIZE
+    assert all(a.stop == b.start for a, b in zip(fields, fields[1:], strict=False))  # contiguous, in order
+    for f in fields:
+        cols = f"{f.start}" if f.stop - f.start == 1 else f"{f.start}-{f.stop - 1}"
+        row = re.search(rf"^\s*\| {re.escape(cols)}\s*\| {re.escape(f.meaning)}\s*\| {re.escape(f.unit)}\s*\|$", doc,
+                        re.MULTILINE)
+        assert row, f"no docstring row for {f.name}: {cols} | {f.meaning} | {f.unit}"
+
+
+def test_goal_lights_up_on_touching_frames():
+    env = gym.make(R.ENV_ID, render_mode="rgb_array", width=160, height=160)
+    env.reset(seed=1)
+    physics = env.unwrapped.physics
+
+    def colour_share(rgba) -> float:
+        frame = env.render().astype(int)
+        # pixels whose dominant channel is the colour's dominant channel, by a margin
+        main = int(np.argmax(rgba[:3]))
+        others = [c for c in range(3) if c != main]
+        return float(((frame[..., main] - frame[..., others].max(axis=-1)) > 60).mean())
+
+    assert physics.touch_gaps()[0] > 0
+    off = colour_share(R.GOAL_OFF_RGBA), colour_share(R.GOAL_ON_RGBA)
+    touching = 0
+    for _ in range(200):
+        env.step(R.jacobian_controller(physics))
+        if physics.touch_gaps()[0] < 0:
+            touching += 1
+            if touching == 5:
+                break
+    assert touching == 5
+    on = colour_share(R.GOAL_OFF_RGBA), colour_share(R.GOAL_ON_RGBA)
+    assert off[0] > 0.01 and off[1] < 0.002  # blue goal, no green
+    assert on[1] > 0.01 and on[0] < 0.002  # green goal, no blue
 
 
 def test_bad_vector_options():
@@ -239,7 +323,7 @@ def test_make_vec_gives_native_vector_env():
 def test_vector_arm_matches_single_env():
     n, seed = 4, 10
     envs = R.ReacherVectorEnv(num_envs=n, max_episode_steps=30)
-    singles = [R.ReacherEnv(max_episode_steps=30) for _ in range(n)]
+    singles = [gym.make(R.ENV_ID, max_episode_steps=30) for _ in range(n)]
     obs_v, _ = envs.reset(seed=seed)
     obs_s = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
     assert np.array_equal(obs_v, np.array(obs_s))
@@ -296,9 +380,9 @@ def test_rgb_array_frames():
     frame = env.render()
     assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
     assert frame.std() > 10  # not blank
-    # The goal is drawn: its green colour is present.
-    green = (frame[..., 1] > 150) & (frame[..., 0] < 120)
-    assert green.sum() > 100
+    # The goal is drawn, untouched at reset: its blue colour is present.
+    blue = (frame[..., 2] > 150) & (frame[..., 0] < 120)
+    assert blue.sum() > 100
     env.close()
     assert R.ReacherEnv().render() is None
     envs = R.ReacherVectorEnv(num_envs=3, render_mode="rgb_array")

@@ -1,0 +1,183 @@
+"""One configuration over many seeds: run them, two at a time, then summarise and plot.
+
+Each seed is a ``bench_solve.py`` process with one torch thread (``--jobs`` of
+them at once: two on this 2-core machine), so each seed's run lands in
+results.json the moment it ends, under ``<prefix>/<arms>arm<label>/seed<seed>``,
+and a sweep cut short loses only the seeds still running (a killed seed is
+recorded as far as it got, flagged ``stopped``). Then it prints, for the
+configuration: the solve rate, the median and worst episodes to solve, the
+median minutes to solve, the greedy evaluation's mean, and the seed-hours of
+training per hour of the sweep; and it draws each seed's trailing-100 mean.
+
+    python benchmarks/sweep.py --seeds 0 1 2 3 4 --arms 1 --episodes 200 --label _x [--set FIELD=VALUE ...]
+    python benchmarks/sweep.py --seeds 0 1 2 3 4 --label _x --summary-only   # from results.json alone
+
+An unsolved run counts as "not within budget", never as a number: the median
+of a sweep where half the seeds failed is "> budget".
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SOLVED_SCORE, SOLVED_WINDOW = 30.0, 100  # agent.SOLVED_SCORE and SOLVED_WINDOW; tests check they agree
+
+
+def run_seeds(seeds: list[int], jobs: int, bench_args: list[str]) -> float:
+    """Run ``bench_solve.py`` once per seed, ``jobs`` at a time; return the sweep's wall seconds."""
+    script = os.path.join(ROOT, "benchmarks", "bench_solve.py")
+    threads = "1" if jobs > 1 else "2"
+    env = dict(os.environ, OMP_NUM_THREADS=threads, MKL_NUM_THREADS=threads)
+    pending, running = list(seeds), []
+    start = time.perf_counter()
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                seed = pending.pop(0)
+                cmd = [sys.executable, script, "--seeds", str(seed), "--threads", threads, *bench_args]
+                running.append(subprocess.Popen(cmd, env=env))
+            time.sleep(2)
+            for proc in [p for p in running if p.poll() is not None]:
+                running.remove(proc)
+                if proc.returncode:
+                    print(f"warning: {' '.join(proc.args[1:])} exited with {proc.returncode}", flush=True)
+    finally:
+        for proc in running:  # a stopped sweep stops its seeds, which record what they had
+            proc.terminate()
+        for proc in running:
+            proc.wait()
+    return time.perf_counter() - start
+
+
+def _median(values: list[float]) -> float:
+    """Median where math.inf stands for an unsolved run (so it can be the answer)."""
+    return float(np.median(values)) if values else math.nan
+
+
+def _fmt(x: float, digits: int = 0) -> str:
+    if math.isinf(x):
+        return "> budget"
+    return f"{x:.{digits}f}" if not math.isnan(x) else "-"
+
+
+def summarise(entries: list[dict]) -> dict:
+    """Solve rate, median and worst episodes, median minutes, mean greedy score of a sweep's runs."""
+    episodes = [e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries]
+    minutes = [e["solved_minutes"] if e["solved_minutes"] is not None else math.inf for e in entries]
+    return {
+        "runs": len(entries), "solved": sum(e["solved_episode"] is not None for e in entries),
+        "budget": max(e["config_episodes"] for e in entries) if entries else 0,
+        "median_episodes": _median(episodes), "worst_episodes": max(episodes, default=math.nan),
+        "median_minutes": _median(minutes), "eval_mean": float(np.mean([e["eval_mean"] for e in entries])),
+        "train_minutes": float(sum(e["wall_minutes"] for e in entries)),
+    }
+
+
+def summary_row(name: str, s: dict) -> str:
+    """One Markdown row: configuration, solved, median and worst episodes, median minutes, greedy eval."""
+    return (f"| {name} | {s['solved']}/{s['runs']} | {_fmt(s['median_episodes'])} | "
+            f"{_fmt(s['worst_episodes'])} | {_fmt(s['median_minutes'], 1)} | {s['eval_mean']:.2f} |")
+
+
+SUMMARY_HEADER = ("| configuration | solved | median episodes | worst episodes | median minutes | greedy eval |\n"
+                  "|---|---|---|---|---|---|")
+
+
+def load_entries(results: str, prefix: str, arms: int, label: str, seeds: list[int]) -> list[dict]:
+    """The recorded runs of ``seeds`` for one configuration; raises if one is missing."""
+    with open(results) as f:
+        data = json.load(f)
+    entries = []
+    for seed in seeds:
+        key = f"{prefix}/{arms}arm{label}/seed{seed}"
+        if key not in data:
+            raise KeyError(f"no run recorded under {key!r} in {results}")
+        entry = dict(data[key])
+        entry["config_episodes"] = _budget(entry)
+        entries.append(entry)
+    return entries
+
+
+def _budget(entry: dict) -> int:
+    """The episode budget of a run, read from its recorded command."""
+    words = entry["command"].split()
+    return int(words[words.index("--episodes") + 1]) if "--episodes" in words else 300
+
+
+def plot(entries: list[dict], path: str, title: str) -> None:
+    """Each seed's trailing-100 mean against episodes, their median bold, the bar at 30; saved as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    curves = []
+    for e in entries:
+        s = np.asarray(e["scores"])
+        means = np.array([s[max(0, i - SOLVED_WINDOW + 1):i + 1].mean() for i in range(len(s))])
+        curves.append(means)
+        ax.plot(np.arange(1, len(s) + 1), means, lw=1, alpha=0.6, label=f"seed {e['seed']}")
+    longest = max(len(c) for c in curves)
+    # A solved run stops at its solving episode; past it, it counts at its last mean (at least 30).
+    padded = np.array([np.pad(c, (0, longest - len(c)), mode="edge") for c in curves])
+    ax.plot(np.arange(1, longest + 1), np.median(padded, axis=0), color="black", lw=2.5, label="median")
+    ax.axhline(SOLVED_SCORE, color="tab:red", ls="--", lw=1, label=f"solved: {SOLVED_SCORE:g}")
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"mean score of the last {SOLVED_WINDOW} episodes")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
+    fig.tight_layout()
+    tmp = path + ".tmp"
+    fig.savefig(tmp, format="png")
+    os.replace(tmp, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", required=True)
+    parser.add_argument("--arms", type=int, default=1)
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--jobs", type=int, default=2, help="seeds at once (each with one torch thread if > 1)")
+    parser.add_argument("--prefix", default="sweep")
+    parser.add_argument("--label", default="")
+    parser.add_argument("--preset", default="default")
+    parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
+    parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
+    parser.add_argument("--plot", default=None, help="PNG path (default: runs/sweep_<arms>arm<label>.png)")
+    parser.add_argument("--summary-only", action="store_true", help="summarise recorded runs; run nothing")
+    args = parser.parse_args()
+    elapsed = None
+    if not args.summary_only:
+        bench_args = ["--arms", str(args.arms), "--episodes", str(args.episodes), "--prefix", args.prefix,
+                      "--label", args.label, "--preset", args.preset, "--results", args.results]
+        if args.set:
+            bench_args += ["--set", *args.set]
+        elapsed = run_seeds(args.seeds, args.jobs, bench_args)
+    entries = load_entries(args.results, args.prefix, args.arms, args.label, args.seeds)
+    s = summarise(entries)
+    name = f"{args.prefix}/{args.arms}arm{args.label}"
+    print(SUMMARY_HEADER)
+    print(summary_row(name, s))
+    print(f"seeds {args.seeds}, budget {s['budget']} episodes, machine: {entries[0]['machine']}")
+    if elapsed is not None:
+        print(f"{s['train_minutes'] / 60:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
+              f"{s['train_minutes'] * 60 / elapsed:.2f} seed-hours per hour ({args.jobs} at a time)")
+    path = args.plot or os.path.join(ROOT, "runs", f"sweep_{args.arms}arm{args.label}.png")
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    plot(entries, path, f"{name}: {s['solved']}/{s['runs']} seeds solved")
+    print(f"plot: {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,159 @@
+"""Showing and recording results: the plot of scores, frames and GIFs of the arm, the results file.
+
+Every entry of the results file (``results.json``) carries its provenance: the
+command that made it, the git commit (``+dirty`` when tracked files had
+changes), the date and the machine; :func:`save_result` refuses an entry
+without them. ``benchmarks/report_tables.py`` turns the file into Report.md's
+tables.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from agent import SOLVED_SCORE, TrainResult, atomic_write
+
+ROOT = os.path.dirname(os.path.abspath(__file__))
+PROVENANCE = ("command", "commit", "date", "machine")
+"""Fields every results entry must have."""
+
+
+def record_frames(env: gym.Env, policy: Callable[[np.ndarray], np.ndarray], n_steps: int,
+                  seed: int | None = None, every: int = 1) -> list[np.ndarray]:
+    """Frames of ``policy`` acting in ``env`` (made with ``render_mode="rgb_array"``).
+
+    Args:
+        env: A single env that renders rgb_array frames.
+        policy: Maps an observation (S,) to an action (A,).
+        n_steps: Env steps to run.
+        seed: Reset seed.
+        every: Keep one frame every ``every`` steps.
+
+    Returns:
+        The frames, each (H, W, 3) uint8.
+    """
+    obs, _ = env.reset(seed=seed)
+    frames = [env.render()]
+    for t in range(1, n_steps + 1):
+        obs, _, terminated, truncated, _ = env.step(policy(obs))
+        if t % every == 0:
+            frames.append(env.render())
+        if terminated or truncated:
+            break
+    return frames
+
+
+def plot_scores(result: TrainResult, path: str | os.PathLike | None = None, title: str = ""):
+    """Plot each episode's score, the 100-episode running mean, the bar at 30 and the solving episode.
+
+    Args:
+        result: What :func:`train` returned.
+        path: Where to save the figure as PNG (None: do not save).
+        title: Figure title.
+
+    Returns:
+        The matplotlib Figure.
+    """
+    import matplotlib.pyplot as plt
+
+    episodes = np.arange(1, len(result.scores) + 1)
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    ax.plot(episodes, result.scores, color="tab:blue", alpha=0.45, lw=1, label="episode score")
+    ax.plot(episodes, result.means, color="tab:blue", lw=2, label="mean of the last 100 episodes")
+    ax.axhline(SOLVED_SCORE, color="tab:red", ls="--", lw=1, label=f"solved: mean {SOLVED_SCORE:g}")
+    if result.solved_episode is not None:
+        ax.axvline(result.solved_episode, color="tab:green", ls=":", lw=1.5,
+                   label=f"solved at episode {result.solved_episode}")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("score")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    if path is not None:
+        atomic_write(path, lambda f: fig.savefig(f, format="png"))
+    return fig
+
+
+def machine_info() -> str:
+    """A one-line description of this machine: CPU model, cores, torch threads."""
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, torch {torch.__version__} with {torch.get_num_threads()} threads"
+
+
+def save_gif(path: str | os.PathLike, frames: list[np.ndarray], fps: float = 12.5) -> None:
+    """Write ``frames`` (each (H, W, 3) uint8) as a looping GIF, atomically."""
+    import imageio.v3 as iio
+
+    atomic_write(path, lambda f: iio.imwrite(f, np.stack(frames), extension=".gif",
+                                              duration=1000 / fps, loop=0))
+
+
+def save_result(path: str | os.PathLike, key: str, entry: dict[str, Any]) -> None:
+    """Store ``entry`` under ``key`` in the JSON results file at ``path``, atomically.
+
+    Other keys in the file are kept. Values must be plain JSON numbers, strings,
+    lists and dicts. A lock beside the file serialises writers.
+
+    Raises:
+        ValueError: ``entry`` lacks one of :data:`PROVENANCE` (see :func:`provenance`).
+    """
+    import fcntl
+    import json
+
+    missing = [name for name in PROVENANCE if not entry.get(name)]
+    if missing:
+        raise ValueError(f"a results entry needs {', '.join(PROVENANCE)}; {key!r} lacks {', '.join(missing)} "
+                         "(add results.provenance(...) to it)")
+    path = os.fspath(path)
+    # A lock beside the file: two runs side by side that finish together must not lose each other's entry.
+    with open(path + ".lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        data: dict[str, Any] = {}
+        if os.path.exists(path):
+            with open(path) as f:
+                data = json.load(f)
+        data[key] = entry
+        text = json.dumps(data, indent=1, sort_keys=True) + "\n"
+        atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def git_commit(root: str | os.PathLike = ROOT) -> str:
+    """The checkout's commit, with ``+dirty`` when tracked files differ from it ("unknown" outside git)."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
+
+    try:
+        commit = git("rev-parse", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return commit + ("+dirty" if dirty else "")
+
+
+def provenance(command: str | None = None) -> dict[str, str]:
+    """Command, commit, date and machine, for a results entry.
+
+    Args:
+        command: How to repeat the run; defaults to this process's command line.
+    """
+    if command is None:
+        command = " ".join(["python", os.path.relpath(sys.argv[0], ROOT) if sys.argv[0] else "-", *sys.argv[1:]])
+    return {"command": command, "commit": git_commit(), "date": datetime.date.today().isoformat(),
+            "machine": machine_info()}
