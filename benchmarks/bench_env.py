@@ -3,6 +3,7 @@
 Prints steps per second of the single env (through ``gym.make``, wrappers and
 all, like Reacher-v5), arm-steps per second of the 20-arm vector env, and the
 ratios against Reacher-v5. Targets: single >= 1.5x, vector >= 5x per arm-step.
+Records its figures in results.json under ``speed/env``.
 
     python benchmarks/bench_env.py [--steps 20000] [--repeats 10]
 """
@@ -21,6 +22,9 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import reacher_env  # noqa: E402
+import results  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def timed_steps(env: gym.Env | gym.vector.VectorEnv, actions: np.ndarray, seed: int) -> float:
@@ -42,6 +46,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--arms", type=int, default=20)
+    parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -65,6 +70,12 @@ def main() -> None:
     print(f"Reacher-v5 (2 ticks/step)        {v5:10,.0f} steps/s")
     print(f"{reacher_env.ENV_ID} (4 ticks/step) {single:10,.0f} steps/s   ratio {single / v5:5.2f}x (target 1.5x)")
     print(f"{args.arms}-arm vector env             {vec:10,.0f} arm-steps/s ratio {vec / v5:5.2f}x (target 5x)")
+    rows = [{"what": "one arm, steps/s (baseline: Reacher-v5)", "ours": round(single), "baseline": round(v5),
+             "ratio": round(single / v5, 2)},
+            {"what": f"{args.arms} arms, arm-steps/s (baseline: Reacher-v5)", "ours": round(vec),
+             "baseline": round(v5), "ratio": round(vec / v5, 2)}]
+    results.save_result(args.results, "speed/env", {"rows": rows, "steps": args.steps, "repeats": args.repeats,
+                                                    **results.provenance()})
 
 
 if __name__ == "__main__":

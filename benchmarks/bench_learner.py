@@ -18,6 +18,8 @@ Side by side in one process, at the same batch size and network sizes:
   0.5): a learning phase's batches drawn one at a time, or in one go as
   ``Agent.step`` draws them (``ReplayBuffer.sample_batches``).
 
+Records its figures in results.json under ``speed/learner``.
+
     python benchmarks/bench_learner.py [--batch 128] [--updates 400] [--repeats 5]
 """
 
@@ -168,9 +170,11 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--updates", type=int, default=400)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--results", default=os.path.join(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__))), "results.json"))
     args = parser.parse_args()
     device = torch.device("cpu")
-    cfg = A.DDPGConfig(batch_size=args.batch, buffer_size=100_000, seed=0)
+    cfg = A.DDPGConfig.for_arms(1, "ddpg", batch_size=args.batch, buffer_size=100_000, seed=0)
     rng = np.random.default_rng(0)
     n_fill = 100_000
     data = (rng.normal(size=(n_fill, S)).astype(np.float32), rng.uniform(-1, 1, (n_fill, ACT)).astype(np.float32),
@@ -237,6 +241,19 @@ def main() -> None:
     slow = per_batch["relabelled, one batch at a time"]
     for name, t in per_batch.items():
         print(f"  {name:32s} {1e6 * t:7.1f} us/batch   {slow / t:.2f}x the per-batch relabelling")
+    ms = {name: round(1e3 / rate, 2) for name, rate in best.items()}
+    rows = [{"what": "ms per update (baseline: the course template's style)", "ours": ms["ours"],
+             "baseline": ms["baseline"], "ratio": round(ms["baseline"] / ms["ours"], 2)},
+            {"what": "ms per update (baseline: ours with the private fused Adam)", "ours": ms["ours"],
+             "baseline": ms["lean"], "ratio": round(ms["lean"] / ms["ours"], 3)},
+            {"what": "ms per update (baseline: the matrix products alone, a floor)", "ours": ms["ours"],
+             "baseline": round(1e3 * floor, 2), "ratio": round(1e3 * floor / ms["ours"], 2)},
+            {"what": "us per relabelled batch, a phase in one go (baseline: one at a time)",
+             "ours": round(1e6 * per_batch["relabelled, a phase in one go"], 1), "baseline": round(1e6 * slow, 1),
+             "ratio": round(slow / per_batch["relabelled, a phase in one go"], 2)}]
+    results.save_result(args.results, "speed/learner", {"rows": rows, "batch": args.batch, "updates": args.updates,
+                                                        "repeats": args.repeats, "threads": torch.get_num_threads(),
+                                                        **results.provenance()})
 
 
 if __name__ == "__main__":

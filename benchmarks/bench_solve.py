@@ -145,7 +145,7 @@ def main() -> None:
         result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
         evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)  # after a stop too: quick
         entry = {
-            "seed": seed, "arms": args.arms, **result.to_entry(),
+            "seed": seed, "arms": args.arms, "budget": args.episodes, **result.to_entry(),
             "eval_mean": round(float(evaluation.mean()), 2), "eval_std": round(float(evaluation.std()), 2),
             "preset": args.preset, "overrides": overrides, "config": dataclasses.asdict(cfg),
             "critic": args.critic, "layer_norm": args.layer_norm, "final_init": final_init,

@@ -11,6 +11,7 @@ equals what this script prints for it now. After new runs:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import re
@@ -20,54 +21,65 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from sweep import SUMMARY_HEADER, load_entries, summarise, summary_row  # noqa: E402
+from sweep import load_entries, run_keys, summarise, summary_row  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
 REPORT = os.path.join(ROOT, "Report.md")
 BLOCK = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
-# The configurations the report compares: (row name, results prefix, arms, label, seeds).
-FINAL_1ARM = ("default, one arm", "sweep", 1, "", list(range(10)))
-FINAL_20ARM = ("default, twenty arms", "sweep", 20, "", list(range(5)))
+# The configurations the report compares: (row name, results keys of its runs).
+# Seeds 2 and 4 of the default ran first as a probe, with the same settings given by --set
+# (tuning/1arm_relabel0.8_achieved0.5); the code's numbers are the same (its first episodes repeat exactly).
+FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
+              + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
+FINAL_20ARM = ("default, twenty arms", run_keys("sweep", 20, "", list(range(5))))
 ABLATIONS = [
-    ("default without goals near the hand (`relabel_achieved` 0)", "sweep", 1, "_no_achieved", list(range(5))),
-    ("default without relabelling (the `ddpg` preset)", "sweep", 1, "_ddpg", list(range(5))),
+    ("without goals near the hand (`relabel_achieved` 0; earlier session)",
+     run_keys("archive/runs/tuning", 1, "_relabel0.8", list(range(5)))),
+    ("without relabelling (the `ddpg` preset; earlier session)",
+     ["archive/runs/notebook"] + run_keys("archive/runs/solve", 1, "", [1, 2, 3, 4])),
 ]
-REPORT_PRESET = ("the original report's settings (`report` preset)", "sweep", 1, "_report", [0, 1])
+REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 
 
-def _recorded(data: dict, prefix: str, arms: int, label: str, seeds: list[int]) -> list[int]:
-    return [s for s in seeds if f"{prefix}/{arms}arm{label}/seed{s}" in data]
+def _seeds_text(entries: list[dict]) -> str:
+    seeds = sorted(e["seed"] for e in entries)
+    contiguous = seeds == list(range(seeds[0], seeds[-1] + 1))
+    return f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 2 else ", ".join(map(str, seeds))
 
 
-def sweep_table(data: dict, rows: list[tuple]) -> str:
-    """A summary row per configuration (only the seeds recorded so far), under the sweep header."""
-    lines = [SUMMARY_HEADER.replace("| configuration |", "| configuration (`results.json` key) | seeds |")
-             .replace("|---|", "|---|---|", 1)]
-    for name, prefix, arms, label, seeds in rows:
-        done = _recorded(data, prefix, arms, label, seeds)
-        if not done:
-            lines.append(f"| {name} (`{prefix}/{arms}arm{label}`) | none yet | - | - | - | - | - |")
+def sweep_table(data: dict, rows: list[tuple[str, list[str]]]) -> str:
+    """A summary row per configuration, from the runs recorded so far, under the sweep header."""
+    lines = ["| configuration | seeds (budget) | solved | median episodes | worst episodes | median minutes "
+             "| greedy eval |", "|---|---|---|---|---|---|---|"]
+    for name, keys in rows:
+        entries = load_entries(data, [k for k in keys if _has(data, k)])
+        if not entries:
+            lines.append(f"| {name} | none recorded yet | - | - | - | - | - |")
             continue
-        s = summarise(load_entries(RESULTS, prefix, arms, label, done))
-        row = summary_row(f"{name} (`{prefix}/{arms}arm{label}`)", s)
-        contiguous = done == list(range(done[0], done[-1] + 1))
-        seeds_text = f"{done[0]}-{done[-1]}" if contiguous else ", ".join(map(str, done))
-        lines.append(row.replace(" | ", f" | {seeds_text}, budget {s['budget']} | ", 1))
+        s = summarise(entries)
+        row = summary_row(name, s)
+        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({s['budget']}) | ", 1))
     return "\n".join(lines)
 
 
-def per_seed_table(data: dict, row: tuple) -> str:
-    """One line per seed of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
-    name, prefix, arms, label, seeds = row
-    lines = ["| seed | solved at episode | minutes to solve | best trailing-100 mean | greedy eval (100 episodes) |",
-             "|---|---|---|---|---|"]
-    for seed in _recorded(data, prefix, arms, label, seeds):
-        e = data[f"{prefix}/{arms}arm{label}/seed{seed}"]
+def _has(data: dict, key: str) -> bool:
+    if key.startswith("archive/runs/"):
+        return key[len("archive/runs/"):] in data.get("archive", {}).get("runs", {})
+    return key in data
+
+
+def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:
+    """One line per run of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
+    lines = ["| seed | `results.json` key | solved at episode | minutes to solve | best trailing-100 mean "
+             "| greedy eval (100 episodes) |", "|---|---|---|---|---|---|"]
+    entries = sorted(load_entries(data, [k for k in row[1] if _has(data, k)]), key=lambda e: e["seed"])
+    for e in entries:
         solved = e["solved_episode"] if e["solved_episode"] is not None else f"not in {e['episodes_run']}"
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
-        lines.append(f"| {seed} | {solved} | {minutes} | {e['best_mean100']:.2f} | {e['eval_mean']:.2f} |")
+        lines.append(f"| {e['seed']} | `{e['key']}` | {solved} | {minutes} | {e['best_mean100']:.2f} "
+                     f"| {e['eval_mean']:.2f} |")
     return "\n".join(lines)
 
 
@@ -93,15 +105,62 @@ def speed_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def archive_table(data: dict) -> str:
+    """Runs of earlier sessions written by code (not typed in): what differed from today's ``ddpg`` preset, outcome."""
+    sys.path.insert(0, ROOT)
+    import agent
+
+    lines = ["| run (`archive/runs/...`) | arms | differs from the `ddpg` preset | episodes 41-50 / 91-100 "
+             "| outcome |", "|---|---|---|---|---|"]
+    for key, e in sorted(data["archive"]["runs"].items()):
+        if e["typed_in"] or "config" not in e or not e.get("scores"):
+            continue
+        base = dataclasses.asdict(agent.DDPGConfig.for_arms(e["arms"], "ddpg", seed=e["seed"]))
+        diff = [f"{k}={v}" for k, v in sorted(e["config"].items()) if k in base and base[k] != _plain(v, base[k])]
+        if e.get("critic", "paper") != "paper":
+            diff.append(f"critic={e['critic']}")
+        if e.get("final_init", 3e-3) != 3e-3:
+            diff.append(f"final_init={e['final_init']}")
+        s = np.asarray(e["scores"])
+        blocks = " / ".join(f"{s[a:a + 10].mean():.2f}" if len(s) >= a + 10 else "-" for a in (40, 90))
+        best = max(np.mean(s[max(0, i - 99):i + 1]) for i in range(len(s)))
+        outcome = (f"solved at {e['solved_episode']}" if e["solved_episode"] is not None
+                   else f"not solved in {len(s)} (best trailing mean {best:.2f})")
+        lines.append(f"| `{key}` | {e['arms']} | {', '.join(diff) or 'nothing'} | {blocks} | {outcome} |")
+    return "\n".join(lines)
+
+
+def _plain(value: object, like: object) -> object:
+    """A JSON value as the config field's type (JSON has lists where the config has tuples)."""
+    return tuple(value) if isinstance(like, tuple) and isinstance(value, list) else value
+
+
+def by_goal_table(data: dict) -> str:
+    """score_by_goal.py's records: greedy scores by the goal's speed, beside the controller's."""
+    lines = ["| weights (`results.json` key) | goal speed u, degrees a tick | episodes | weights | controller |",
+             "|---|---|---|---|---|"]
+    for key in sorted(k for k in data if k.startswith("by_goal_speed/")):
+        for b in data[key]["bins"]:
+            lines.append(f"| `{key}` | {b['speeds'][0]:+.1f} to {b['speeds'][1]:+.1f} | {b['episodes']} "
+                         f"| {b['weights']:.2f} | {b['controller']:.2f} |")
+    return "\n".join(lines)
+
+
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
+    sys.path.insert(0, ROOT)
+    import agent
+
     return {
+        "config": agent.DDPGConfig().to_markdown(),
+        "by_goal": by_goal_table(data),
         "headline": sweep_table(data, [FINAL_1ARM, FINAL_20ARM]),
         "seeds_1arm": per_seed_table(data, FINAL_1ARM),
-        "ablation": sweep_table(data, [FINAL_1ARM[:4] + (list(range(5)),), *ABLATIONS]),
+        "ablation": sweep_table(data, [FINAL_1ARM, *ABLATIONS]),
         "report_preset": sweep_table(data, [REPORT_PRESET]),
         "sb3": sb3_table(data),
         "speed": speed_table(data),
+        "archive": archive_table(data),
     }
 
 

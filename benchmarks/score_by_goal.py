@@ -5,6 +5,8 @@ circles in). A policy stuck on a plateau may have learned some goals and not
 others; this prints the mean score in four bins of u, for the weights and for
 the hand-written controller on the same episodes.
 
+Records the bins in results.json under ``by_goal_speed/<checkpoint file>``.
+
     python benchmarks/score_by_goal.py checkpoint_actor.pth [--episodes 100] [--seed 10000]
 """
 
@@ -21,7 +23,10 @@ import numpy as np  # noqa: E402
 
 import agent as A  # noqa: E402
 import reacher_env  # noqa: E402
+import results  # noqa: E402
 from model import Actor  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 BINS = (-1.0, -0.5, 0.0, 0.5, 1.0)
 
@@ -32,6 +37,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100, help="a multiple of 20")
     parser.add_argument("--seed", type=int, default=10_000)
     parser.add_argument("--units", type=int, nargs=2, default=list(A.DDPGConfig().actor_units))
+    parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
 
     actor = Actor(33, 4, seed=0, fc1_units=args.units[0], fc2_units=args.units[1])
@@ -45,10 +51,17 @@ def main() -> None:
     speeds = np.array([single.reset(seed=args.seed + i)[0][32] for i in range(args.episodes)])
     print(f"{args.actor}: {args.episodes} greedy episodes from seed {args.seed}, mean {scores.mean():.2f}")
     print("goal speed u (degrees/tick) | episodes | weights | controller")
+    bins = []
     for lo, hi in zip(BINS[:-1], BINS[1:], strict=True):
         inside = (speeds >= lo) & (speeds < hi) if hi < BINS[-1] else (speeds >= lo)
         print(f"[{lo:+.1f}, {hi:+.1f}) | {inside.sum():3d} | {scores[inside].mean():6.2f} | "
               f"{controller[inside].mean():6.2f}")
+        bins.append({"speeds": [lo, hi], "episodes": int(inside.sum()),
+                     "weights": round(float(scores[inside].mean()), 2),
+                     "controller": round(float(controller[inside].mean()), 2)})
+    key = f"by_goal_speed/{os.path.relpath(os.path.abspath(args.actor), ROOT)}"
+    results.save_result(args.results, key, {"mean": round(float(scores.mean()), 2), "bins": bins,
+                                           "episodes": args.episodes, "seed": args.seed, **results.provenance()})
 
 
 if __name__ == "__main__":

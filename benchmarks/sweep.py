@@ -92,24 +92,30 @@ SUMMARY_HEADER = ("| configuration | solved | median episodes | worst episodes |
                   "|---|---|---|---|---|---|")
 
 
-def load_entries(results: str, prefix: str, arms: int, label: str, seeds: list[int]) -> list[dict]:
-    """The recorded runs of ``seeds`` for one configuration; raises if one is missing."""
-    with open(results) as f:
-        data = json.load(f)
+def run_keys(prefix: str, arms: int, label: str, seeds: list[int]) -> list[str]:
+    """The results keys of one configuration's seeds, as bench_solve.py names them."""
+    return [f"{prefix}/{arms}arm{label}/seed{seed}" for seed in seeds]
+
+
+def load_entries(data: dict, keys: list[str]) -> list[dict]:
+    """The recorded runs under ``keys`` of a results dict (``archive/runs/KEY`` reaches the archive)."""
     entries = []
-    for seed in seeds:
-        key = f"{prefix}/{arms}arm{label}/seed{seed}"
-        if key not in data:
-            raise KeyError(f"no run recorded under {key!r} in {results}")
-        entry = dict(data[key])
+    for key in keys:
+        entry = data["archive"]["runs"].get(key[len("archive/runs/"):]) if key.startswith("archive/runs/") \
+            else data.get(key)
+        if entry is None:
+            raise KeyError(f"no run recorded under {key!r}")
+        entry = dict(entry, key=key)
         entry["config_episodes"] = _budget(entry)
         entries.append(entry)
     return entries
 
 
 def _budget(entry: dict) -> int:
-    """The episode budget of a run, read from its recorded command."""
-    words = entry["command"].split()
+    """The episode budget of a run: recorded, or read from its command (300: bench_solve's and the notebook's)."""
+    if "budget" in entry:
+        return int(entry["budget"])
+    words = entry.get("command", "").split()
     return int(words[words.index("--episodes") + 1]) if "--episodes" in words else 300
 
 
@@ -156,6 +162,8 @@ def main() -> None:
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--plot", default=None, help="PNG path (default: runs/sweep_<arms>arm<label>.png)")
     parser.add_argument("--summary-only", action="store_true", help="summarise recorded runs; run nothing")
+    parser.add_argument("--also", nargs="*", default=[], metavar="KEY",
+                        help="more recorded runs of the same configuration to summarise with these seeds")
     args = parser.parse_args()
     elapsed = None
     if not args.summary_only:
@@ -164,12 +172,15 @@ def main() -> None:
         if args.set:
             bench_args += ["--set", *args.set]
         elapsed = run_seeds(args.seeds, args.jobs, bench_args)
-    entries = load_entries(args.results, args.prefix, args.arms, args.label, args.seeds)
+    with open(args.results) as f:
+        data = json.load(f)
+    entries = load_entries(data, run_keys(args.prefix, args.arms, args.label, args.seeds) + args.also)
     s = summarise(entries)
     name = f"{args.prefix}/{args.arms}arm{args.label}"
     print(SUMMARY_HEADER)
     print(summary_row(name, s))
-    print(f"seeds {args.seeds}, budget {s['budget']} episodes, machine: {entries[0]['machine']}")
+    print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
+          f"machines: {sorted({e['machine'] for e in entries})}")
     if elapsed is not None:
         print(f"{s['train_minutes'] / 60:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
               f"{s['train_minutes'] * 60 / elapsed:.2f} seed-hours per hour ({args.jobs} at a time)")

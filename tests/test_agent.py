@@ -15,6 +15,11 @@ import reacher_env
 from model import Actor
 
 
+def DDPG(**fields) -> A.DDPGConfig:  # noqa: N802 (reads like the class it builds)
+    """The "ddpg" preset (every addition off) with ``fields``: the mechanics under test, alone."""
+    return A.DDPGConfig.for_arms(1, "ddpg", **fields)
+
+
 def fill(buffer: A.ReplayBuffer, n: int, rng: np.random.Generator, arms: int = 10) -> None:
     for _ in range(n // arms):
         buffer.add(rng.normal(size=(arms, 33)), rng.uniform(-1, 1, (arms, 4)), rng.uniform(0, 0.04, arms),
@@ -34,7 +39,8 @@ def test_config_table_lists_every_field_with_its_doc():
 @pytest.mark.parametrize("bad", [dict(batch_size=0), dict(gamma=1.5), dict(tau=-0.1), dict(lr_actor=0),
                                  dict(buffer_size=10, batch_size=20), dict(learn_every=1.5),
                                  dict(relabel_share=1.5), dict(relabel_share=-0.1),
-                                 dict(relabel_share=0.5, n_step=3)])
+                                 dict(relabel_share=0.5, n_step=3), dict(relabel_achieved=1.5),
+                                 dict(policy_delay=0), dict(target_noise=-0.1), dict(n_step=3)])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         A.DDPGConfig(**bad)
@@ -133,14 +139,19 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
 
 def test_agent_needs_a_relabel_function_for_a_relabel_share():
     with pytest.raises(ValueError, match="relabel_goals"):
-        A.Agent(33, 4, A.DDPGConfig(relabel_share=0.5))
-    agent = A.Agent(33, 4, A.DDPGConfig(relabel_share=0.5, warmup=0, batch_size=8, learn_every=1,
+        A.Agent(33, 4, DDPG(relabel_share=0.5))
+    agent = A.Agent(33, 4, DDPG(relabel_share=0.5, warmup=0, batch_size=8, learn_every=1,
                                         learn_updates=1), relabel=reacher_env.relabel_goals)
     rng = np.random.default_rng(0)
     for _ in range(10):
         agent.step(rng.normal(size=33), rng.uniform(-1, 1, 4), 0.0, rng.normal(size=33), False)
     assert agent.updates > 0 and agent.relabel is reacher_env.relabel_goals
-    assert A.Agent(33, 4, relabel=reacher_env.relabel_goals).relabel is None, "share 0 (the default): no relabelling"
+    assert A.Agent(33, 4, DDPG(), relabel=reacher_env.relabel_goals).relabel is None, "share 0: no relabelling"
+    # The defaults relabel, half of the goals near the hand: the function is bound to that share.
+    default = A.Agent(33, 4, relabel=reacher_env.relabel_goals)
+    assert default.relabel.func is reacher_env.relabel_goals and default.relabel.keywords == {"achieved_share": 0.5}
+    with pytest.raises(ValueError, match="relabel"):
+        A.Agent(33, 4)  # the defaults need the env's relabel function
 
 
 # --- OU noise ---------------------------------------------------------------------
@@ -165,7 +176,7 @@ def test_ou_noise_per_arm_independent_and_reset():
 
 
 def test_noise_sigma_decays_per_episode_to_its_floor():
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0, ou_sigma=0.2, ou_sigma_decay=0.5, ou_sigma_min=0.03))
+    agent = A.Agent(33, 4, DDPG(seed=0, ou_sigma=0.2, ou_sigma_decay=0.5, ou_sigma_min=0.03))
     sigmas = []
     for _ in range(5):
         agent.reset()
@@ -179,11 +190,27 @@ def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(1) == A.DDPGConfig()
     cfg = A.DDPGConfig.for_arms(20, seed=4)
     assert cfg.seed == 4 and cfg.buffer_size > A.DDPGConfig().buffer_size
+    with pytest.raises(ValueError, match="unknown preset"):
+        A.DDPGConfig.for_arms(1, "fast")
+
+
+def test_presets_switch_off_every_addition_and_hold_the_reports_settings():
+    default, ddpg, report = A.DDPGConfig(), A.DDPGConfig.for_arms(1, "ddpg"), A.DDPGConfig.report()
+    assert default.relabel_share == 0.8 and default.relabel_achieved == 0.5
+    for cfg in (ddpg, report):
+        assert cfg.relabel_share == 0 and cfg.relabel_achieved == 0
+        assert not cfg.twin_critics and cfg.target_noise == 0 and cfg.policy_delay == 1
+    # The ddpg preset differs from the defaults only in the additions.
+    changed = {f.name for f in dataclasses.fields(A.DDPGConfig) if getattr(default, f.name) != getattr(ddpg, f.name)}
+    assert changed == {"relabel_share", "relabel_achieved"}
+    assert (report.learn_every, report.learn_updates, report.ou_sigma, report.ou_sigma_decay) == (5, 20, 0.1, 1.0)
+    assert (report.batch_size, report.buffer_size, report.gamma, report.tau) == (128, 100_000, 0.99, 1e-3)
+    assert report.lr_actor == report.lr_critic == 1e-4 and report.actor_units == report.critic_units == (256, 128)
 
 
 # --- learning ---------------------------------------------------------------------
 def test_learn_lowers_critic_loss_on_fixed_batch():
-    agent = A.Agent(33, 4, A.DDPGConfig(lr_critic=1e-3, seed=0))
+    agent = A.Agent(33, 4, DDPG(lr_critic=1e-3, seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
     batch = agent.memory.sample(128)
     first, _ = agent.learn(batch)
@@ -199,7 +226,7 @@ def test_learn_is_the_textbook_ddpg_update():
     by +-lr whatever the gradient's size, so rounding noise in a near-zero
     gradient would flip the sign of a whole step.)
     """
-    cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.01)  # a clip that bites
+    cfg = DDPG(seed=4, critic_grad_clip=0.01)  # a clip that bites
     agent, ref = A.Agent(33, 4, cfg), A.Agent(33, 4, cfg)
     seen_states = np.random.default_rng(1).normal(2.0, 3.0, (500, 33))
     for a in (agent, ref):
@@ -237,7 +264,7 @@ def test_learn_is_the_textbook_ddpg_update():
 
 
 def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
-    cfg = A.DDPGConfig(seed=0, gamma=0.5, twin_critics=True, policy_delay=2, actor_units=(8, 8), critic_units=(8, 8))
+    cfg = DDPG(seed=0, gamma=0.5, twin_critics=True, policy_delay=2, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(33, 4, cfg)
     with torch.no_grad():
         for net, q in ((agent.critic_target, 10.0), (agent.critic2_target, 4.0)):
@@ -262,7 +289,7 @@ def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
 
 
 def test_target_smoothing_noise_is_clipped_and_seeded():
-    cfg = A.DDPGConfig(seed=0, target_noise=10.0, target_noise_clip=0.3, actor_units=(8, 8), critic_units=(8, 8))
+    cfg = DDPG(seed=0, target_noise=10.0, target_noise_clip=0.3, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(3, 1, cfg)
     seen = []
     head = agent.critic_target.from_standardised
@@ -281,7 +308,7 @@ def test_target_smoothing_noise_is_clipped_and_seeded():
 
 
 def test_soft_update_tau_one_copies_tau_zero_keeps():
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
+    agent = A.Agent(33, 4, DDPG(seed=0))
     with torch.no_grad():
         for p in agent.actor.parameters():
             p.add_(1.0)
@@ -291,12 +318,17 @@ def test_soft_update_tau_one_copies_tau_zero_keeps():
     agent.soft_update(1.0)
     assert all(torch.equal(t, p) for t, p in zip(agent.actor_target.parameters(),
                                                  agent.actor.parameters(), strict=True))
-    agent.soft_update(0.5)  # halfway between equal tensors stays put
-    assert torch.equal(agent.critic_target.fc3.weight, agent.critic_target.fc3.weight)
+    # The critic's target moves too: tau 0.5 lands halfway between it and the critic.
+    with torch.no_grad():
+        agent.critic.fc3.weight.add_(2.0)
+    target_before = agent.critic_target.fc3.weight.clone()
+    agent.soft_update(0.5)
+    assert torch.allclose(agent.critic_target.fc3.weight, (target_before + agent.critic.fc3.weight) / 2)
+    assert not torch.equal(agent.critic_target.fc3.weight, target_before)
 
 
 def test_soft_update_interpolates():
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
+    agent = A.Agent(33, 4, DDPG(seed=0))
     t0 = agent.critic_target.fc3.weight.clone()
     with torch.no_grad():
         agent.critic.fc3.weight.copy_(t0 + 1.0)
@@ -305,7 +337,7 @@ def test_soft_update_interpolates():
 
 
 def test_terminal_cuts_bootstrap_truncation_does_not():
-    agent = A.Agent(3, 1, A.DDPGConfig(seed=0, gamma=0.9, actor_units=(8, 8), critic_units=(8, 8)))
+    agent = A.Agent(3, 1, DDPG(seed=0, gamma=0.9, actor_units=(8, 8), critic_units=(8, 8)))
     with torch.no_grad():
         agent.critic_target.fc3.weight.zero_()
         agent.critic_target.fc3.bias.fill_(10.0)  # Q' = 10 everywhere
@@ -321,7 +353,7 @@ def test_terminal_cuts_bootstrap_truncation_does_not():
 
 
 def test_n_step_returns_sum_discounted_rewards_and_stop_at_terminals():
-    cfg = A.DDPGConfig(seed=0, n_step=3, gamma=0.5, warmup=10_000, actor_units=(8, 8), critic_units=(8, 8))
+    cfg = DDPG(seed=0, n_step=3, gamma=0.5, warmup=10_000, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(1, 1, cfg, num_arms=2)
     z = np.zeros((2, 1))
     # Arm 0 earns 1, 2, 4, 8; arm 1 earns 1, 1, then its episode terminates at step 2.
@@ -345,40 +377,40 @@ def test_n_step_returns_sum_discounted_rewards_and_stop_at_terminals():
 
 
 def test_act_shapes_noise_and_range():
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
+    agent = A.Agent(33, 4, DDPG(seed=0))
     s = np.random.default_rng(0).normal(size=33).astype(np.float32)
     a1, a2 = agent.act(s, add_noise=False), agent.act(s, add_noise=False)
     assert a1.shape == (4,) and a1.dtype == np.float32 and np.array_equal(a1, a2)
     assert not np.array_equal(agent.act(s, add_noise=True), a1)
-    many = A.Agent(33, 4, A.DDPGConfig(seed=0, ou_sigma=5.0), num_arms=20)
+    many = A.Agent(33, 4, DDPG(seed=0, ou_sigma=5.0), num_arms=20)
     out = many.act(np.zeros((20, 33), np.float32))
     assert out.shape == (20, 4) and np.abs(out).max() <= 1.0
 
 
 # --- saving and loading -----------------------------------------------------------
 def test_save_load_same_actions(tmp_path):
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
+    agent = A.Agent(33, 4, DDPG(seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
         agent.learn(agent.memory.sample(64))
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
-    fresh = A.Agent(33, 4, A.DDPGConfig(seed=1))
+    fresh = A.Agent(33, 4, DDPG(seed=1))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
     s = np.random.default_rng(2).normal(size=(10, 33)).astype(np.float32)
     assert np.array_equal(fresh.act(s, add_noise=False), agent.act(s, add_noise=False))
     assert torch.equal(fresh.critic.obs_mean, agent.critic.obs_mean)
     assert not list(tmp_path.glob("*.tmp"))  # written to a temporary file, then renamed
     # learn() standardises every batch with the actor's statistics: load keeps all four networks on them.
-    actor_only = A.Agent(33, 4, A.DDPGConfig(seed=1))
+    actor_only = A.Agent(33, 4, DDPG(seed=1))
     actor_only.load(tmp_path / "a.pth")
     for net in (actor_only.actor_target, actor_only.critic, actor_only.critic_target):
         assert torch.equal(net.obs_mean, agent.actor.obs_mean) and torch.equal(net.obs_std, agent.actor.obs_std)
 
 
 def test_bad_checkpoints_raise_clear_errors(tmp_path):
-    agent = A.Agent(33, 4, A.DDPGConfig(seed=0))
+    agent = A.Agent(33, 4, DDPG(seed=0))
     with pytest.raises(FileNotFoundError, match="missing.pth"):
         agent.load(tmp_path / "missing.pth")
     junk = tmp_path / "junk.pth"
@@ -424,12 +456,14 @@ def test_solved_at_definition():
 
 
 def tiny_config(**kw) -> A.DDPGConfig:
+    """A small config of the plain DDPG (the "ddpg" preset: no relabelling, no TD3 tricks)."""
     base = dict(buffer_size=5000, batch_size=32, warmup=64, learn_every=10, learn_updates=2,
                 actor_units=(32, 32), critic_units=(32, 32), seed=3)
     base.update(kw)
-    return A.DDPGConfig(**base)
+    return DDPG(**base)
 
 
+@pytest.mark.slow
 def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     def run(d):
         env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
@@ -451,6 +485,7 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     A.load_weights(fresh, tmp_path / "a" / "checkpoint_actor.pth")
 
 
+@pytest.mark.slow
 def test_train_keeps_the_best_greedy_policy_on_the_selection_env(tmp_path):
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
     select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=60)
@@ -477,6 +512,7 @@ def test_train_on_vector_env_stores_every_arm():
         A.train(envs, A.Agent(33, 4, tiny_config()), n_episodes=1, progress=False)
 
 
+@pytest.mark.slow
 def test_train_stops_cleanly_on_ctrl_c(tmp_path):
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=50)
     agent = A.Agent(33, 4, tiny_config())
@@ -506,8 +542,20 @@ def test_evaluate_single_and_vector_agree():
         A.evaluate(reacher_env.ReacherVectorEnv(num_envs=4), actor, n_episodes=6)
 
 
-def test_evaluate_controller_like_policy_scores():
-    """evaluate() really scores: the greedy output of gym.make's env is summed per episode."""
-    env = gym.make(reacher_env.ENV_ID, max_episode_steps=30)
-    scores = A.evaluate(env, Actor(33, 4, 0), n_episodes=2, seed=0)
-    assert scores.shape == (2,) and np.all(scores >= 0) and np.all(scores <= 30 * 0.04)
+def test_evaluate_scores_a_policy_with_a_known_result():
+    """evaluate() sums each episode's rewards: the Jacobian controller's scores, episode by episode."""
+    env = gym.make(reacher_env.ENV_ID, max_episode_steps=300)
+    physics = env.unwrapped.physics
+    controller = lambda s: reacher_env.jacobian_controller(physics)  # noqa: E731
+    scores = A.evaluate(env, controller, n_episodes=3, seed=7)
+    expected = []
+    for i in range(3):  # the same episodes, summed by hand
+        env.reset(seed=7 + i)
+        total, done = 0.0, False
+        while not done:
+            _, reward, terminated, truncated, _ = env.step(controller(None))
+            total += reward
+            done = terminated or truncated
+        expected.append(total)
+    assert scores.shape == (3,) and np.array_equal(scores, expected)
+    assert scores.mean() > 0.5 * 300 * reacher_env.MAX_STEP_REWARD  # it tracks the goal: far from zero

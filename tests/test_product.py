@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import pytest
 
 import agent as A
@@ -23,6 +22,7 @@ NOTEBOOK_RUN = RESULTS["notebook"]
 REPORT = (ROOT / "Report.md").read_text()
 
 
+@pytest.mark.slow
 def test_committed_actor_solves_unseen_seeds():
     """checkpoint_actor.pth, loaded with weights_only=True into a fresh Actor, averages >= 30."""
     units = NOTEBOOK_RUN["config"]["actor_units"]
@@ -50,29 +50,71 @@ def test_notebook_committed_with_outputs_of_a_full_run():
 
 
 def test_report_numbers_match_the_results_file():
-    assert f"solved in **{NOTEBOOK_RUN['solved_episode']} episodes**" in REPORT
-    assert f"{NOTEBOOK_RUN['solved_minutes']:.1f} minutes" in REPORT
-    assert f"**{NOTEBOOK_RUN['eval_mean']:.2f}**" in REPORT
-    assert f"random policy scores {NOTEBOOK_RUN['random_mean']:.2f}" in REPORT
-    assert f"gravity compensation scores {NOTEBOOK_RUN['controller_mean']:.2f}" in REPORT
-    assert f"those of episode {NOTEBOOK_RUN['checkpoint_episode']} " in REPORT
-    for key, run in RESULTS.items():
-        if key.startswith("solve/"):
-            assert f"`{key}`" in REPORT, f"Report.md quotes every recorded run: {key}"
-            if run["solved_episode"] is not None:
-                assert str(run["solved_episode"]) in REPORT
+    nb = NOTEBOOK_RUN
+    assert f"a random policy scores {nb['random_mean']:.2f}" in REPORT
+    assert f"controller {nb['controller_mean']:.2f}" in REPORT
+    assert f"solved at **{nb['solved_episode']} episodes**" in REPORT
+    assert f"{nb['solved_minutes']:.1f} minutes" in REPORT
+    assert f"**{nb['eval_mean']:.2f}**" in REPORT
+    assert f"those of episode {nb['checkpoint_episode']} " in REPORT
 
 
-def test_report_shows_the_config_table():
+def test_report_tables_are_what_the_script_makes_now():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+
+    generated = report_tables.tables(RESULTS)
+    blocks = dict((m.group(2), m.group(3)) for m in report_tables.BLOCK.finditer(REPORT))
+    assert {"config", "headline", "seeds_1arm", "ablation", "sb3", "speed"} <= set(blocks)
+    for name, text in blocks.items():
+        assert text == generated[name] + "\n", f"table {name!r} is stale: python benchmarks/report_tables.py --write"
     assert A.DDPGConfig().to_markdown() in REPORT
-    assert "![" in REPORT and "scores.png" in REPORT and "trained_arm.gif" in REPORT
+    assert "![" in REPORT and "scores.png" in REPORT and "trained_arm.gif" in REPORT and "seeds.png" in REPORT
 
 
-def test_docs_quote_the_env_constants():
+def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
+    main, appendix = REPORT.split("\n# Appendix\n")
+    assert len(main) <= 12_000, len(main)
+    assert not re.search(r"\b[A-Z][A-Z_]{5,}\b(?!`)", REPORT.replace("README", "")), "a placeholder is left"
+
+
+def test_results_entries_carry_their_provenance():
+    for key, entry in RESULTS.items():
+        if key == "archive":
+            assert entry["note"] and all("added_in_commit" in e and "typed_in" in e for e in entry["runs"].values())
+            continue
+        for name in ("command", "commit", "date", "machine"):
+            assert entry.get(name), f"{key} lacks {name}"
+        assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", entry["commit"]), (key, entry["commit"])
+
+
+def test_docs_quote_the_env_and_config_constants():
     readme = (ROOT / "README.md").read_text()
     assert reacher_env.ENV_ID in readme and reacher_env.ENV_ID in REPORT
-    for text in ("33", "0.01", "1000 steps", "150"):
-        assert text in REPORT
+    R = reacher_env
+    for text in (f"{R.OBS_SIZE} numbers", f"{R.ACTION_SIZE} numbers in [-1, 1], each times {R.TORQUE_SCALE:g}",
+                 f"{R.REWARD_PER_TICK:g} for every physics tick", f"{R.TICKS_PER_STEP} ticks a step",
+                 f"at most {R.MAX_STEP_REWARD:g} a step and {R.MAX_EPISODE_REWARD:g} an episode of "
+                 f"{R.MAX_EPISODE_STEPS} steps", f"radius {5.0 * R.UNIT_SPHERE_RADIUS:g}",
+                 f"radius {R.GOAL_ORBIT_RADIUS:g}", f"reaches {A.SOLVED_SCORE:g}", f"{A.SOLVED_WINDOW} consecutive"):
+        assert text in REPORT, text
+    cfg = A.DDPGConfig()
+    for text in (f"every {cfg.learn_every} steps, {cfg.learn_updates} times", f"a batch of {cfg.batch_size}",
+                 f"relabel {cfg.relabel_share:.0%} of it", f"decays by {cfg.ou_sigma_decay:g} an episode, to "
+                 f"{cfg.ou_sigma_min:g}", f"gradient norm clipped at {cfg.critic_grad_clip:g}"):
+        assert text in REPORT, text
+    assert cfg.relabel_achieved == 0.5 and "half of them near the hand" in REPORT
+    import inspect
+
+    spread = inspect.signature(reacher_env.relabel_goals).parameters["achieved_spread"].default
+    assert f"Gaussian offset of {spread:g} rad" in REPORT
+
+
+def test_sweep_uses_the_agents_bar():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import sweep
+
+    assert (sweep.SOLVED_SCORE, sweep.SOLVED_WINDOW) == (A.SOLVED_SCORE, A.SOLVED_WINDOW)
 
 
 def test_ci_runs_the_readme_test_command():
@@ -93,40 +135,3 @@ def test_ruff_clean():
         pytest.fail("ruff is not installed: it is in requirements.txt")
     out = subprocess.run([ruff, "check", str(ROOT)], capture_output=True, text=True)
     assert out.returncode == 0, out.stdout + out.stderr
-
-
-def test_results_file_records_machine_and_config():
-    for key, run in RESULTS.items():
-        if key == "notebook" or key.startswith("solve/"):
-            assert run["machine"] and run["config"]["seed"] == run["seed"]
-            assert np.isfinite(run["wall_minutes"])
-
-
-def test_report_probe_table_matches_the_results_file():
-    """Each probe row quotes the 10-episode means of episodes 41-50, 71-80, 91-100, 111-120 of its run."""
-    rows = re.findall(r"^\| `([^`]+)` \| [^|]+ \| ([\d.]+|-) / ([\d.]+|-) / ([\d.]+|-) / ([\d.]+|-) \|", REPORT, re.M)
-    assert len(rows) >= 5
-    for key, *quoted in rows:
-        run = RESULTS[key]
-        scores = run.get("scores")
-        blocks = ([float(np.mean(scores[i:i + 10])) if len(scores) >= i + 10 else None for i in range(0, 120, 10)]
-                  if scores else run["per10"] + [None] * 12)
-        for text, block in zip(quoted, (blocks[4], blocks[7], blocks[9], blocks[11]), strict=True):
-            if text == "-":
-                assert block is None, (key, text)
-            else:
-                assert block == pytest.approx(float(text), abs=0.006), (key, text, block)
-
-
-def test_report_sb3_table_matches_the_results_file():
-    """Each SB3 row quotes its run's minutes, 10-episode means of episodes 41-50 / 91-100 / 141-150, trailing mean."""
-    rows = re.findall(r"^\| `(sb3/[^`]+)` \| ([\d.]+) \| ([\d.]+) / ([\d.]+) / ([\d.]+) \| ([\d.]+) \|", REPORT, re.M)
-    assert len(rows) == 2
-    for key, minutes, *quoted in rows:
-        run = RESULTS[key]
-        scores = run["scores"]
-        assert float(minutes) == pytest.approx(run["wall_minutes"], abs=0.06)
-        expected = [np.mean(scores[40:50]), np.mean(scores[90:100]), np.mean(scores[140:150]),
-                    np.mean(scores[-100:])]
-        for text, value in zip(quoted, expected, strict=True):
-            assert float(text) == pytest.approx(value, abs=0.006), (key, text, value)

@@ -126,20 +126,25 @@ def test_reward_is_per_tick_touch_count():
 
 
 def test_touch_test_matches_hand_goal_distance():
-    """A step pays 0.04 exactly when the hand stays within 3.5 of the goal centre."""
+    """A tick pays exactly when the hand's centre is within 3.5 (2.5 + 1) of the goal's, on both sides of 3.5."""
     env = R.ReacherEnv()
     phys = env.physics
     env.reset(seed=4)
-    checked = 0
-    for _ in range(300):
-        obs, r, *_ = env.step(R.jacobian_controller(phys))
-        gap = np.linalg.norm(obs[29:32] - obs[26:29])
-        if gap < 3.0:
-            assert r > 0
-            checked += 1
-        if gap > 4.5:
-            assert r < 0.04
-    assert checked > 50
+    bound = 5.0 * R.UNIT_SPHERE_RADIUS + R.HAND_RADIUS
+    near_inside = near_outside = 0
+    rng = np.random.default_rng(0)
+    for tick in range(4000):
+        if tick % 4 == 0:  # a noisy controller: it brushes the goal's edge often
+            action = np.clip(R.jacobian_controller(phys) + rng.normal(0, 1.0, 4), -1, 1)
+        phys.set_actions(action[None, :])
+        touched = int(phys.advance(1)[0])
+        hand, goal, *_ = phys.arm_state(0)
+        dist = float(np.linalg.norm(hand - goal))
+        if abs(dist - bound) > 1e-6:
+            assert touched == (dist < bound), (dist, touched)
+        near_inside += bound - 0.5 < dist < bound
+        near_outside += bound < dist < bound + 0.5
+    assert near_inside > 5 and near_outside > 5  # the boundary itself was tested from both sides
 
 
 def test_random_policy_scores_below_one():
@@ -156,6 +161,7 @@ def test_jacobian_controller_solves_the_task():
     assert np.mean(scores) >= 35.0, scores
 
 
+@pytest.mark.slow
 def test_bang_bang_is_stable_and_within_reach():
     env = gym.make(R.ENV_ID)
     rng = np.random.default_rng(0)
