@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium.wrappers.utils import RunningMeanStd
 from tqdm import tqdm  # the text bar: its record survives in a saved notebook
 
 from model import Actor, Critic
@@ -38,6 +39,8 @@ SOLVED_SCORE = 30.0
 """The course's bar: a mean score of 30 ..."""
 SOLVED_WINDOW = 100
 """... over 100 consecutive episodes."""
+OBS_STD_FLOOR = 1e-2
+"""Observations are standardised by their running std, but by no less than this."""
 
 
 @dataclass
@@ -374,30 +377,6 @@ class OUNoise:
         return x.copy()
 
 
-class RunningMeanStd:
-    """Running per-feature mean and variance of everything passed to :meth:`update`."""
-
-    def __init__(self, size: int) -> None:
-        self.mean = np.zeros(size)
-        self.var = np.ones(size)
-        self.count = 0
-
-    def update(self, x: np.ndarray) -> None:
-        """Fold in a batch ``x`` (B, size) (Chan et al.'s parallel algorithm)."""
-        x = np.atleast_2d(x)
-        n = len(x)
-        mean, var = x.mean(axis=0), x.var(axis=0)
-        total = self.count + n
-        delta = mean - self.mean
-        self.mean = self.mean + delta * n / total
-        self.var = (self.var * self.count + var * n + delta**2 * self.count * n / total) / total
-        self.count = total
-
-    def std(self, floor: float = 1e-2) -> np.ndarray:
-        """Standard deviations, at least ``floor`` (constant features stay finite)."""
-        return np.maximum(np.sqrt(self.var), floor)
-
-
 class Agent:
     """DDPG: a deterministic actor, a Q critic, their targets, a replay buffer and OU noise.
 
@@ -449,7 +428,9 @@ class Agent:
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
                              cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
-        self.obs_stats = RunningMeanStd(state_size)
+        # Gymnasium's running statistics (Chan et al.'s parallel algorithm), counted from zero: its
+        # default prior of 1e-4 observations at mean 0 would shift the first statistics a little.
+        self.obs_stats = RunningMeanStd(epsilon=0.0, shape=(state_size,))
         self._pending: deque[tuple[np.ndarray, ...]] = deque()  # transitions awaiting n-step returns
         self.t_step = 0  # env steps seen by step()
         self.episodes = 0  # episodes started with reset()
@@ -552,7 +533,8 @@ class Agent:
 
     def _sync_normaliser(self) -> None:
         mean = torch.as_tensor(self.obs_stats.mean, dtype=torch.float32, device=self.device)
-        std = torch.as_tensor(self.obs_stats.std(), dtype=torch.float32, device=self.device)
+        std = np.maximum(np.sqrt(self.obs_stats.var), OBS_STD_FLOOR)  # constant features stay finite
+        std = torch.as_tensor(std, dtype=torch.float32, device=self.device)
         for net in self._all_networks():
             net.set_normaliser(mean, std)
 

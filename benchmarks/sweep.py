@@ -128,11 +128,12 @@ def plot(entries: list[dict], path: str, title: str) -> None:
 
     fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
     curves = []
-    for e in entries:
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(entries)))  # no red: red is the bar
+    for e, colour in zip(sorted(entries, key=lambda e: e["seed"]), colours, strict=True):
         s = np.asarray(e["scores"])
         means = np.array([s[max(0, i - SOLVED_WINDOW + 1):i + 1].mean() for i in range(len(s))])
         curves.append(means)
-        ax.plot(np.arange(1, len(s) + 1), means, lw=1, alpha=0.6, label=f"seed {e['seed']}")
+        ax.plot(np.arange(1, len(s) + 1), means, lw=1, alpha=0.7, color=colour, label=f"seed {e['seed']}")
     longest = max(len(c) for c in curves)
     # A solved run stops at its solving episode; past it, it counts at its last mean (at least 30).
     padded = np.array([np.pad(c, (0, longest - len(c)), mode="edge") for c in curves])

@@ -1,0 +1,60 @@
+"""Tests of results.py (provenance, the results file) and of the sweep's summary."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+import agent as A
+import results
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "benchmarks"))
+import sweep  # noqa: E402
+
+
+def test_provenance_names_command_commit_date_and_machine():
+    p = results.provenance("python x.py --seed 3")
+    assert p["command"] == "python x.py --seed 3"
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", p["commit"])
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d", p["date"]) and "cores" in p["machine"]
+
+
+def test_save_result_refuses_an_entry_without_provenance_and_keeps_other_keys(tmp_path):
+    path = tmp_path / "r.json"
+    results.save_result(path, "a", {"x": 1, **results.provenance("cmd a")})
+    with pytest.raises(ValueError, match="commit"):
+        results.save_result(path, "b", {"x": 2, "command": "cmd b"})
+    results.save_result(path, "c", {"x": 3, **results.provenance("cmd c")})
+    data = json.loads(path.read_text())
+    assert set(data) == {"a", "c"} and data["a"]["x"] == 1
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_train_result_entry_is_plain_json():
+    r = A.TrainResult(scores=[1.234, 2.0], means=[1.234, 1.617], times=[60.0, 120.0], solved_episode=None,
+                      wall_time=120.0, selection=[(10, 3.456)])
+    e = r.to_entry()
+    assert e["scores"] == [1.23, 2.0] and e["minutes"] == [1.0, 2.0] and e["wall_minutes"] == 2.0
+    assert e["solved_minutes"] is None and e["best_mean100"] == 1.62 and e["selection"] == [[10, 3.46]]
+    json.dumps(e)
+
+
+def run(seed, solved, minutes=None):
+    return {"seed": seed, "solved_episode": solved, "solved_minutes": minutes, "eval_mean": 30.0 + seed,
+            "wall_minutes": 10.0, "config_episodes": 200}
+
+
+def test_sweep_counts_an_unsolved_run_as_beyond_the_budget():
+    s = sweep.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None), run(3, None), run(4, None)])
+    assert s["solved"] == 2 and s["runs"] == 5
+    assert math.isinf(s["median_episodes"]) and math.isinf(s["worst_episodes"]) and math.isinf(s["median_minutes"])
+    row = sweep.summary_row("x", s)
+    assert row == "| x | 2/5 | > budget | > budget | > budget | 32.00 |"
+    s = sweep.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None)])
+    assert s["median_episodes"] == 130 and s["median_minutes"] == 9.0 and math.isinf(s["worst_episodes"])
