@@ -421,7 +421,7 @@ class Agent:
             self.critic2_target = critic_class(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
             critic_params += list(self.critic2.parameters())
         self._actor_params, self._critic_params = list(self.actor.parameters()), critic_params
-        self.actor_optimizer = make_adam(list(self.actor.parameters()), lr=cfg.lr_actor)
+        self.actor_optimizer = make_adam(self._actor_params, lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
         self.critic_optimizer = make_adam(critic_params, lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
         self._target_gen = torch.Generator(self.device).manual_seed(seed + 5)  # target policy smoothing
@@ -632,8 +632,9 @@ class Agent:
             load_weights(self.critic, critic_path)
             self.critic_target.load_state_dict(self.critic.state_dict())
         # learn() standardises with the actor's statistics for all the networks.
-        for net in self._all_networks()[2:]:
-            net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
+        for net in self._all_networks():
+            if net is not self.actor:
+                net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
