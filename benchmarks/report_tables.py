@@ -60,7 +60,9 @@ def sweep_table(data: dict, rows: list[tuple[str, list[str]]]) -> str:
             continue
         s = summarise(entries)
         row = summary_row(name, s)
-        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({s['budget']}) | ", 1))
+        budgets = sorted({e["config_episodes"] for e in entries})
+        budget = f"{budgets[0]}" if len(budgets) == 1 else f"{budgets[0]}-{budgets[-1]}"
+        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({budget}) | ", 1))
     return "\n".join(lines)
 
 
@@ -156,7 +158,8 @@ def tables(data: dict) -> dict[str, str]:
         "by_goal": by_goal_table(data),
         "headline": sweep_table(data, [FINAL_1ARM, FINAL_20ARM]),
         "seeds_1arm": per_seed_table(data, FINAL_1ARM),
-        "ablation": sweep_table(data, [FINAL_1ARM, *ABLATIONS]),
+        "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
+            tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS]),  # the same five seeds in every row
         "report_preset": sweep_table(data, [REPORT_PRESET]),
         "sb3": sb3_table(data),
         "speed": speed_table(data),

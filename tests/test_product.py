@@ -72,6 +72,20 @@ def test_report_tables_are_what_the_script_makes_now():
     assert "![" in REPORT and "scores.png" in REPORT and "trained_arm.gif" in REPORT and "seeds.png" in REPORT
 
 
+def test_headline_states_the_sweep_summary():
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+    import sweep
+
+    keys = [k for k in report_tables.FINAL_1ARM[1] if report_tables._has(RESULTS, k)]
+    s = sweep.summarise(sweep.load_entries(RESULTS, keys))
+    headline = REPORT.split("\n\n")[1]
+    assert headline.startswith("**Headline.**")
+    assert f"**{s['solved']} of {s['runs']} seeds** within {s['budget']} episodes" in headline
+    assert f"median of **{sweep._fmt(s['median_episodes'])} episodes**" in headline
+    assert f"took {sweep._fmt(s['median_minutes'], 1)} minutes" in headline
+
+
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     assert len(main) <= 12_000, len(main)
