@@ -134,14 +134,21 @@ def save_result(path: str | os.PathLike, key: str, entry: dict[str, Any]) -> Non
         atomic_write(path, lambda f: f.write(text.encode()))
 
 
+OUTPUTS = ("results.json", "*.pth", "*.png", "*.gif")
+"""Files that runs write (results, weights, plots, videos): they do not make a checkout dirty."""
+
+
 def git_commit(root: str | os.PathLike = ROOT) -> str:
-    """The checkout's commit, with ``+dirty`` when tracked files differ from it ("unknown" outside git)."""
+    """The checkout's commit, with ``+dirty`` when tracked files other than :data:`OUTPUTS` differ from it.
+
+    Returns "unknown" outside a git checkout.
+    """
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
 
     try:
         commit = git("rev-parse", "HEAD")
-        dirty = git("status", "--porcelain", "--untracked-files=no")
+        dirty = git("status", "--porcelain", "--untracked-files=no", "--", ".", *(f":!{p}" for p in OUTPUTS))
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return commit + ("+dirty" if dirty else "")

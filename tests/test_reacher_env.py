@@ -467,3 +467,22 @@ def test_step_rewards_reject_bad_shapes():
         R.relabel_goals(np.zeros((2, 33)).tolist(), np.zeros((2, 33)), np.random.default_rng(0))
     with pytest.raises(TypeError, match="in place"):
         R.relabel_goals(np.zeros((2, 33)), np.zeros((2, 33), dtype=int), np.random.default_rng(0))
+
+
+def test_relabel_goals_near_the_hand():
+    s, s2, _, _ = noisy_controller_steps(5, 400, 0.3)
+    plain = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0))
+    zero = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=0.0)
+    assert np.array_equal(plain, zero)  # share 0 draws exactly what the plain call draws
+    near_s, near_s2 = s.copy(), s2.copy()
+    near = R.relabel_goals(near_s, near_s2, np.random.default_rng(0), achieved_share=1.0, achieved_spread=0.2)
+    goal, hand = near_s[:, R.OBS["goal_pos"]], s[:, R.OBS["hand_pos"]]
+    gap = np.angle(np.exp(1j * (np.arctan2(goal[:, 1], goal[:, 0]) - np.arctan2(hand[:, 1], hand[:, 0]))))
+    assert np.abs(gap).max() < 5 * 0.2 and 0.15 < gap.std() < 0.25  # on the hand's angle, spread 0.2
+    assert np.allclose(np.hypot(goal[:, 0], goal[:, 1]), R.GOAL_ORBIT_RADIUS, atol=1e-4)  # still on the circle
+    assert np.array_equal(near, R.step_rewards(near_s, near_s2))  # the rewards are the new goals' own
+    assert (near > 0).mean() > 3 * max((plain > 0).mean(), 0.01)  # goals near the hand pay far more often
+    half = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(1), achieved_share=0.5, achieved_spread=0.2)
+    assert 0.35 * (near > 0).mean() < (half > 0).mean() < 0.65 * (near > 0).mean()  # about half the rows
+    with pytest.raises(ValueError, match="achieved_share"):
+        R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=1.5)
