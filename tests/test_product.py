@@ -54,7 +54,7 @@ def test_report_numbers_match_the_results_file():
     assert f"a random policy scores {nb['random_mean']:.2f}" in REPORT
     assert f"controller {nb['controller_mean']:.2f}" in REPORT
     assert f"solved at **{nb['solved_episode']} episodes**" in REPORT
-    assert f"{nb['solved_minutes']:.1f} minutes" in REPORT
+    assert f"{nb['solved_minutes']:.2f} minutes" in REPORT
     assert f"**{nb['eval_mean']:.2f}**" in REPORT
     assert f"those of episode {nb['checkpoint_episode']} " in REPORT
 
