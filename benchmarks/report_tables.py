@@ -21,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from sweep import load_entries, run_keys, summarise, summary_row  # noqa: E402
+from sweep import find_entry, load_entries, run_keys, summarise, summary_row  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
@@ -67,9 +67,7 @@ def sweep_table(data: dict, rows: list[tuple[str, list[str]]]) -> str:
 
 
 def _has(data: dict, key: str) -> bool:
-    if key.startswith("archive/runs/"):
-        return key[len("archive/runs/"):] in data.get("archive", {}).get("runs", {})
-    return key in data
+    return find_entry(data, key) is not None
 
 
 def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:

@@ -97,12 +97,21 @@ def run_keys(prefix: str, arms: int, label: str, seeds: list[int]) -> list[str]:
     return [f"{prefix}/{arms}arm{label}/seed{seed}" for seed in seeds]
 
 
+ARCHIVE = "archive/runs/"
+
+
+def find_entry(data: dict, key: str) -> dict | None:
+    """The run under ``key`` of a results dict, or None (``archive/runs/KEY`` reaches the archive)."""
+    if key.startswith(ARCHIVE):
+        return data.get("archive", {}).get("runs", {}).get(key[len(ARCHIVE):])
+    return data.get(key)
+
+
 def load_entries(data: dict, keys: list[str]) -> list[dict]:
-    """The recorded runs under ``keys`` of a results dict (``archive/runs/KEY`` reaches the archive)."""
+    """The recorded runs under ``keys`` of a results dict; raises KeyError for a missing one."""
     entries = []
     for key in keys:
-        entry = data["archive"]["runs"].get(key[len("archive/runs/"):]) if key.startswith("archive/runs/") \
-            else data.get(key)
+        entry = find_entry(data, key)
         if entry is None:
             raise KeyError(f"no run recorded under {key!r}")
         entry = dict(entry, key=key)
