@@ -22,6 +22,7 @@ import argparse
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -32,9 +33,16 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SOLVED_SCORE, SOLVED_WINDOW = 30.0, 100  # agent.SOLVED_SCORE and SOLVED_WINDOW; tests check they agree
 
 
-def run_seeds(seeds: list[int], jobs: int, bench_args: list[str]) -> float:
-    """Run ``bench_solve.py`` once per seed, ``jobs`` at a time; return the sweep's wall seconds."""
-    script = os.path.join(ROOT, "benchmarks", "bench_solve.py")
+def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
+              script: str = os.path.join(ROOT, "benchmarks", "bench_solve.py")) -> float:
+    """Run ``script`` (``bench_solve.py``) once per seed, ``jobs`` at a time; return the sweep's wall seconds.
+
+    Stopped by Ctrl-C or by ``kill`` (SIGTERM), it stops the seeds still running,
+    which record what they have, and re-raises KeyboardInterrupt.
+    """
+    # Python's default SIGTERM handler exits at once, skipping the finally below and
+    # leaving the seeds running as orphans: make SIGTERM a KeyboardInterrupt instead.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     threads = "1" if jobs > 1 else "2"
     env = dict(os.environ, OMP_NUM_THREADS=threads, MKL_NUM_THREADS=threads)
     pending, running = list(seeds), []

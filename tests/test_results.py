@@ -58,3 +58,37 @@ def test_sweep_counts_an_unsolved_run_as_beyond_the_budget():
     assert row == "| x | 2/5 | > budget | > budget | > budget | 32.00 |"
     s = sweep.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None)])
     assert s["median_episodes"] == 130 and s["median_minutes"] == 9.0 and math.isinf(s["worst_episodes"])
+
+
+FAKE_SEED_RUN = """
+import signal, sys, time
+seed = sys.argv[sys.argv.index("--seeds") + 1]
+out = sys.argv[sys.argv.index("--out") + 1]
+def stop(*_):
+    open(f"{out}/stopped{seed}", "w").close()
+    sys.exit(1)
+signal.signal(signal.SIGTERM, stop)
+open(f"{out}/started{seed}", "w").close()
+time.sleep(60)
+"""
+
+
+def test_a_killed_sweep_stops_its_running_seeds_and_starts_no_more(tmp_path):
+    """SIGTERM to the sweep reaches the seeds still running (they record what they have), none is orphaned."""
+    import signal
+    import subprocess
+    import time
+
+    script = tmp_path / "fake_bench.py"
+    script.write_text(FAKE_SEED_RUN)
+    code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import sweep; "
+            f"sweep.run_seeds([0, 1, 2], 2, ['--out', {str(tmp_path)!r}], script={str(script)!r})")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.monotonic() + 30
+    while not all((tmp_path / f"started{s}").exists() for s in (0, 1)):
+        assert time.monotonic() < deadline, "the sweep did not start two seeds"
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=30) != 0
+    assert (tmp_path / "stopped0").exists() and (tmp_path / "stopped1").exists()
+    assert not (tmp_path / "started2").exists()
