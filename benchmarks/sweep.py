@@ -128,6 +128,26 @@ def load_entries(data: dict, keys: list[str]) -> list[dict]:
     return entries
 
 
+def run_entries(data: dict, prefix: str, arms: int, label: str, seeds: list[int]) -> list[dict]:
+    """The runs of this sweep's own seeds, without ``--also`` ones (those ran in another sweep)."""
+    return load_entries(data, run_keys(prefix, arms, label, seeds))
+
+
+def throughput(entries: list[dict], elapsed: float, jobs: int) -> dict:
+    """What a sweep got from the machine: training hours and episodes, per hour of its wall time.
+
+    Two seeds side by side each run slower than one alone, so seed-hours per hour
+    alone flatters ``jobs`` > 1; episodes per hour compares sweeps of the same runs.
+    """
+    if elapsed <= 0:
+        raise ValueError(f"elapsed must be > 0 seconds, got {elapsed!r}")
+    seed_hours = sum(e["wall_minutes"] for e in entries) / 60
+    episodes = sum(e["episodes_run"] for e in entries)
+    return {"jobs": jobs, "elapsed_hours": round(elapsed / 3600, 4), "seed_hours": round(seed_hours, 4),
+            "episodes": episodes, "seed_hours_per_hour": round(seed_hours * 3600 / elapsed, 3),
+            "episodes_per_hour": round(episodes * 3600 / elapsed, 1)}
+
+
 def _budget(entry: dict) -> int:
     """The episode budget of a run: recorded, or read from its command (300: bench_solve's and the notebook's)."""
     if "budget" in entry:
@@ -200,8 +220,17 @@ def main() -> None:
     print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
           f"machines: {sorted({e['machine'] for e in entries})}")
     if elapsed is not None:
-        print(f"{s['train_minutes'] / 60:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
-              f"{s['train_minutes'] * 60 / elapsed:.2f} seed-hours per hour ({args.jobs} at a time)")
+        ran = run_entries(data, args.prefix, args.arms, args.label, args.seeds)
+        rate = throughput(ran, elapsed, args.jobs)
+        print(f"{rate['seed_hours']:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
+              f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
+              f"episodes per hour ({args.jobs} at a time)")
+        sys.path.insert(0, ROOT)
+        import results
+
+        results.save_result(args.results, f"harness/{name}/jobs{args.jobs}",
+                            {**rate, "seeds": sorted(args.seeds), "arms": args.arms,
+                             **results.provenance(" ".join(["python benchmarks/sweep.py", *sys.argv[1:]]))})
     path = args.plot or os.path.join(ROOT, "runs", f"sweep_{args.arms}arm{args.label}.png")
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     plot(entries, path, f"{name}: {s['solved']}/{s['runs']} seeds solved")
