@@ -20,7 +20,7 @@ Side by side in one process, at the same batch size and network sizes:
 
 Records its figures in results.json under ``speed/learner``.
 
-    python benchmarks/bench_learner.py [--batch 128] [--updates 400] [--repeats 5]
+    python benchmarks/bench_learner.py [--batch 128] [--updates 400] [--repeats 5] [--threads N]
 """
 
 from __future__ import annotations
@@ -170,9 +170,16 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=128)
     parser.add_argument("--updates", type=int, default=400)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=None,
+                        help="torch threads (recorded under speed/learner_<N>thread; default: torch's own, "
+                             "recorded under speed/learner)")
     parser.add_argument("--results", default=os.path.join(os.path.dirname(os.path.dirname(
         os.path.abspath(__file__))), "results.json"))
     args = parser.parse_args()
+    if args.threads is not None:
+        if args.threads < 1:
+            parser.error(f"--threads must be >= 1, got {args.threads}")
+        torch.set_num_threads(args.threads)
     device = torch.device("cpu")
     cfg = A.DDPGConfig.for_arms(1, "ddpg", batch_size=args.batch, buffer_size=100_000, seed=0)
     rng = np.random.default_rng(0)
@@ -251,7 +258,8 @@ def main() -> None:
             {"what": "us per relabelled batch, a phase in one go (baseline: one at a time)",
              "ours": round(1e6 * per_batch["relabelled, a phase in one go"], 1), "baseline": round(1e6 * slow, 1),
              "ratio": round(slow / per_batch["relabelled, a phase in one go"], 2)}]
-    results.save_result(args.results, "speed/learner", {"rows": rows, "batch": args.batch, "updates": args.updates,
+    key = "speed/learner" if args.threads is None else f"speed/learner_{args.threads}thread"
+    results.save_result(args.results, key, {"rows": rows, "batch": args.batch, "updates": args.updates,
                                                         "repeats": args.repeats, "threads": torch.get_num_threads(),
                                                         **results.provenance()})
 
