@@ -40,6 +40,14 @@ ABLATIONS = [
     ("without relabelling (the `ddpg` preset; earlier session)",
      ["archive/runs/notebook"] + run_keys("archive/runs/solve", 1, "", [1, 2, 3, 4])),
 ]
+# Probes of other settings, hardest seeds first; a probe stopped once those failed
+# (the one-arm one: seeds 0 and 1 stopped at episode 27, flagged so) lists its full runs only.
+PROBES = [
+    ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
+     run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
+    ("twenty arms, 15 updates every 10 steps (one arm's schedule)",
+     run_keys("tuning", 20, "_learn10x15", list(range(5)))),
+]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 
 
@@ -80,6 +88,17 @@ def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
         lines.append(f"| {e['seed']} | `{e['key']}` | {solved} | {minutes} | {e['best_mean100']:.2f} "
                      f"| {e['eval_mean']:.2f} |")
+    return "\n".join(lines)
+
+
+def harness_table(data: dict) -> str:
+    """The sweeps' throughput (``harness/...``): seeds at once, episodes and seed-hours per hour of wall time."""
+    lines = ["| sweep (`results.json` key) | seeds at once | seeds | episodes | wall hours | episodes per hour "
+             "| seed-hours per hour |", "|---|---|---|---|---|---|---|"]
+    for key in sorted(k for k in data if k.startswith("harness/")):
+        e = data[key]
+        lines.append(f"| `{key}` | {e['jobs']} | {', '.join(map(str, e['seeds']))} | {e['episodes']} "
+                     f"| {e['elapsed_hours']:.3f} | {e['episodes_per_hour']:.0f} | {e['seed_hours_per_hour']:.2f} |")
     return "\n".join(lines)
 
 
@@ -159,6 +178,8 @@ def tables(data: dict) -> dict[str, str]:
         "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
             tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS]),  # the same five seeds in every row
         "report_preset": sweep_table(data, [REPORT_PRESET]),
+        "probes": sweep_table(data, PROBES),
+        "harness": harness_table(data),
         "sb3": sb3_table(data),
         "speed": speed_table(data),
         "archive": archive_table(data),
