@@ -136,8 +136,11 @@ class DDPGConfig:
         """A named preset (see :data:`PRESETS`), adapted to ``num_arms`` arms, with ``overrides``.
 
         N arms bring N transitions a step, so for more than one arm (the
-        course's version 2 has 20) the buffer grows with them and the agent
-        learns less often per step.
+        course's version 2 has 20) the buffer grows to 1e6 transitions, 50
+        episodes of 20 arms. The learning schedule stays one arm's, 15 updates
+        every 10 steps: twenty arms give each update more varied data, not
+        fewer updates (an earlier default, 10 updates every 20 steps, made a
+        third of the updates and solved 1 of 5 seeds; Report.md, appendix A).
 
         Args:
             num_arms: Arms acting at once (1 for a single env).
@@ -148,7 +151,7 @@ class DDPGConfig:
             raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
         fields: dict[str, Any] = dict(PRESETS[preset])
         if num_arms > 1 and preset != "report":
-            fields.update(buffer_size=1_000_000, learn_every=20, learn_updates=10)
+            fields.update(buffer_size=1_000_000)
         fields.update(overrides)
         return cls(**fields)
 

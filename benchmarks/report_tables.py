@@ -33,7 +33,9 @@ BLOCK = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 # (tuning/1arm_relabel0.8_achieved0.5); the code's numbers are the same (its first episodes repeat exactly).
 FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
               + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
-FINAL_20ARM = ("default, twenty arms", run_keys("sweep", 20, "", list(range(5))))
+# Twenty arms: the default's schedule ran first as a probe (tuning/20arm_learn10x15, its settings by --set);
+# tests/test_product.py checks that every run these two rows quote trained with today's default config.
+FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_learn10x15", list(range(6))))
 ABLATIONS = [
     ("without goals near the hand (`relabel_achieved` 0; earlier session)",
      run_keys("archive/runs/tuning", 1, "_relabel0.8", list(range(5)))),
@@ -45,8 +47,7 @@ ABLATIONS = [
 PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
-    ("twenty arms, 15 updates every 10 steps (one arm's schedule)",
-     run_keys("tuning", 20, "_learn10x15", list(range(5)))),
+    ("twenty arms, the earlier default: 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
 ]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 
@@ -94,11 +95,41 @@ def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:
 def harness_table(data: dict) -> str:
     """The sweeps' throughput (``harness/...``): seeds at once, episodes and seed-hours per hour of wall time."""
     lines = ["| sweep (`results.json` key) | seeds at once | seeds | episodes | wall hours | episodes per hour "
-             "| seed-hours per hour |", "|---|---|---|---|---|---|---|"]
-    for key in sorted(k for k in data if k.startswith("harness/")):
+             "| seed-hours per hour | episodes per hour vs one seed at a time |", "|---|---|---|---|---|---|---|---|"]
+    keys = sorted(k for k in data if k.startswith("harness/"))
+    # A sweep of one seed at a time (on two threads) over the same seeds and arms, where one ran.
+    alone = {(tuple(data[k]["seeds"]), data[k]["arms"], data[k]["episodes"]): data[k]["episodes_per_hour"]
+             for k in keys if data[k]["jobs"] == 1}
+    for key in keys:
         e = data[key]
+        base = alone.get((tuple(e["seeds"]), e["arms"], e["episodes"]))
+        ratio = f"{e['episodes_per_hour'] / base:.2f}x" if base else "-"
         lines.append(f"| `{key}` | {e['jobs']} | {', '.join(map(str, e['seeds']))} | {e['episodes']} "
-                     f"| {e['elapsed_hours']:.3f} | {e['episodes_per_hour']:.0f} | {e['seed_hours_per_hour']:.2f} |")
+                     f"| {e['elapsed_hours']:.3f} | {e['episodes_per_hour']:.0f} | {e['seed_hours_per_hour']:.2f} "
+                     f"| {ratio} |")
+    return "\n".join(lines)
+
+
+def _trailing(scores: list[float], episode: int) -> float | None:
+    """The trailing-100 mean at ``episode`` (1-based), or None if the run had stopped before it."""
+    return float(np.mean(scores[max(0, episode - 100):episode])) if len(scores) >= episode else None
+
+
+def curve_table(data: dict, rows: list[tuple[str, list[str]]], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
+    """Each run's trailing-100 mean at a few episodes (a run stopped by hand included, flagged), and its outcome."""
+    head = " | ".join(f"mean at {a}" for a in at)
+    lines = [f"| run (`results.json` key) | {head} | outcome |", "|---" * (len(at) + 2) + "|"]
+    for name, keys in rows:
+        for e in sorted(load_entries(data, [k for k in keys if _has(data, k)]), key=lambda e: e["seed"]):
+            means = [_trailing(e["scores"], a) for a in at]  # "-" past a run's last episode
+            cells = " | ".join("-" if m is None else f"{m:.2f}" for m in means)
+            if e["solved_episode"] is not None:
+                outcome = f"solved at {e['solved_episode']}"
+            elif e.get("stopped"):
+                outcome = f"stopped by hand at {e['episodes_run']} of {e['config_episodes']}"
+            else:
+                outcome = f"not solved in {e['episodes_run']}"
+            lines.append(f"| {name}: `{e['key']}` | {cells} | {outcome} |")
     return "\n".join(lines)
 
 
@@ -175,9 +206,10 @@ def tables(data: dict) -> dict[str, str]:
         "by_goal": by_goal_table(data),
         "headline": sweep_table(data, [FINAL_1ARM, FINAL_20ARM]),
         "seeds_1arm": per_seed_table(data, FINAL_1ARM),
+        "seeds_20arm": per_seed_table(data, FINAL_20ARM),
         "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
             tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS]),  # the same five seeds in every row
-        "report_preset": sweep_table(data, [REPORT_PRESET]),
+        "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])]),
         "probes": sweep_table(data, PROBES),
         "harness": harness_table(data),
         "sb3": sb3_table(data),

@@ -189,7 +189,10 @@ def test_noise_sigma_decays_per_episode_to_its_floor():
 def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(1) == A.DDPGConfig()
     cfg = A.DDPGConfig.for_arms(20, seed=4)
-    assert cfg.seed == 4 and cfg.buffer_size > A.DDPGConfig().buffer_size
+    assert cfg.seed == 4 and cfg.buffer_size == 1_000_000
+    # Only the buffer grows with the arms: the schedule and every other field stay one arm's.
+    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000)
+    assert A.DDPGConfig.for_arms(20, "report") == A.DDPGConfig.report()
     with pytest.raises(ValueError, match="unknown preset"):
         A.DDPGConfig.for_arms(1, "fast")
 

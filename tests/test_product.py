@@ -86,6 +86,24 @@ def test_headline_states_the_sweep_summary():
     assert f"took {sweep._fmt(s['median_minutes'], 1)} minutes" in headline
 
 
+def test_headline_runs_used_todays_default_config():
+    """The runs behind the headline rows trained with what DDPGConfig.for_arms gives now, field by field."""
+    import dataclasses
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+
+    for _, keys in (report_tables.FINAL_1ARM, report_tables.FINAL_20ARM):
+        for key in keys:
+            entry = RESULTS.get(key)
+            if entry is None:
+                continue
+            today = dataclasses.asdict(A.DDPGConfig.for_arms(entry["arms"], seed=entry["seed"]))
+            recorded = {k: tuple(v) if isinstance(v, list) else v for k, v in entry["config"].items()}
+            assert recorded == today, f"{key} ran another config than today's default"
+            assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
+
+
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     assert len(main) <= 12_000, len(main)

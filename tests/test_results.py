@@ -102,3 +102,15 @@ def test_sweep_throughput_counts_its_runs_per_hour_of_wall_time():
     assert rate["episodes"] == 320 and rate["episodes_per_hour"] == 320.0
     with pytest.raises(ValueError, match="elapsed"):
         sweep.throughput(entries, elapsed=0.0, jobs=2)
+
+
+def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_blank():
+    import report_tables
+
+    stopped = dict(run(0, None), scores=[1.0] * 60 + [3.0] * 60, episodes_run=120, stopped=True, budget=300)
+    solved = dict(run(1, 120), scores=[40.0] * 120, episodes_run=120, stopped=False, budget=200)
+    data = {"a/seed0": stopped, "a/seed1": solved}
+    table = report_tables.curve_table(data, [("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
+    rows = table.splitlines()[2:]
+    assert rows[0] == "| x: `a/seed0` | 1.00 | 1.80 | - | stopped by hand at 120 of 300 |"
+    assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
