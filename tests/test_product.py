@@ -84,6 +84,9 @@ def test_headline_states_the_sweep_summary():
     assert f"**{s['solved']} of {s['runs']} seeds** within {s['budget']} episodes" in headline
     assert f"median of **{sweep._fmt(s['median_episodes'])} episodes**" in headline
     assert f"took {sweep._fmt(s['median_minutes'], 1)} minutes" in headline
+    keys = [k for k in report_tables.FINAL_20ARM[1] if report_tables._has(RESULTS, k)]
+    s20 = sweep.summarise(sweep.load_entries(RESULTS, keys))
+    assert f"solved {s20['solved']} of {s20['runs']} seeds within {s20['budget']} episodes" in headline
 
 
 def test_headline_runs_used_todays_default_config():
@@ -102,6 +105,28 @@ def test_headline_runs_used_todays_default_config():
             recorded = {k: tuple(v) if isinstance(v, list) else v for k, v in entry["config"].items()}
             assert recorded == today, f"{key} ran another config than today's default"
             assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
+
+
+def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
+    """The matrix products alone of the median one-arm run: floor ms x updates an episode x median episodes."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+    import sweep
+
+    rows = {r["what"]: r for r in RESULTS["speed/learner_1thread"]["rows"]}
+    row = rows["ms per update (baseline: the matrix products alone, a floor)"]
+    ours, floor = row["ours"], row["baseline"]
+    cfg = A.DDPGConfig()
+    updates = reacher_env.MAX_EPISODE_STEPS // cfg.learn_every * cfg.learn_updates
+    median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
+    minutes = floor * updates * median / 60_000
+    text = " ".join(REPORT.split())
+    assert f"at {updates:,} updates an episode, the matrix products alone of the median run's {median:.0f} " \
+           f"episodes take {minutes:.1f} minutes on one thread here ({floor} ms an update, " \
+           f"`speed/learner_1thread`; {ours} ms with the rest)" in text
+    assert f"update costs {ours} ms and its matrix products alone {floor} ms" in text
+    assert f"The default's {updates:,} updates an episode over the median run's {median:.0f} episodes are " \
+           f"{minutes:.1f} minutes of matrix products alone" in text
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
