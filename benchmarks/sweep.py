@@ -128,11 +128,6 @@ def load_entries(data: dict, keys: list[str]) -> list[dict]:
     return entries
 
 
-def run_entries(data: dict, prefix: str, arms: int, label: str, seeds: list[int]) -> list[dict]:
-    """The runs of this sweep's own seeds, without ``--also`` ones (those ran in another sweep)."""
-    return load_entries(data, run_keys(prefix, arms, label, seeds))
-
-
 def throughput(entries: list[dict], elapsed: float, jobs: int) -> dict:
     """What a sweep got from the machine: training hours and episodes, per hour of its wall time.
 
@@ -220,13 +215,14 @@ def main() -> None:
     print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
           f"machines: {sorted({e['machine'] for e in entries})}")
     if elapsed is not None:
-        ran = run_entries(data, args.prefix, args.arms, args.label, args.seeds)
-        rate = throughput(ran, elapsed, args.jobs)
+        # This sweep's own seeds only: --also runs ran in another sweep.
+        rate = throughput(load_entries(data, run_keys(args.prefix, args.arms, args.label, args.seeds)),
+                          elapsed, args.jobs)
         print(f"{rate['seed_hours']:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
               f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
               f"episodes per hour ({args.jobs} at a time)")
         sys.path.insert(0, ROOT)
-        import results
+        import results  # here, not at the top: it imports torch, which summaries and tests do not need
 
         results.save_result(args.results, f"harness/{name}/jobs{args.jobs}",
                             {**rate, "seeds": sorted(args.seeds), "arms": args.arms,
