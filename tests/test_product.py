@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import shutil
@@ -91,8 +92,6 @@ def test_headline_states_the_sweep_summary():
 
 def test_headline_runs_used_todays_default_config():
     """The runs behind the headline rows trained with what DDPGConfig.for_arms gives now, field by field."""
-    import dataclasses
-
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
 
@@ -127,6 +126,16 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
     assert f"update costs {ours} ms and its matrix products alone {floor} ms" in text
     assert f"The default's {updates:,} updates an episode over the median run's {median:.0f} episodes are " \
            f"{minutes:.1f} minutes of matrix products alone" in text
+
+
+def test_report_preset_figures_are_the_recorded_ones():
+    runs = [RESULTS[f"sweep/1arm_report/seed{seed}"] for seed in (0, 1)]
+    text = " ".join(REPORT.split())
+    assert all(r["stopped"] and r["preset"] == "report" for r in runs)
+    assert f"stopped at {min(r['episodes_run'] for r in runs)} of {runs[0]['budget']} episodes" in text
+    assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in text
+    assert runs[0]["config"] == {k: list(v) if isinstance(v, tuple) else v
+                                 for k, v in dataclasses.asdict(A.DDPGConfig.report(seed=0)).items()}
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
