@@ -21,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from sweep import find_entry, load_entries, run_keys, summarise, summary_row  # noqa: E402
+from sweep import find_entry, load_entries, run_keys, summarise, summary_row, trailing_means  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
@@ -110,18 +110,14 @@ def harness_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-def _trailing(scores: list[float], episode: int) -> float | None:
-    """The trailing-100 mean at ``episode`` (1-based), or None if the run had stopped before it."""
-    return float(np.mean(scores[max(0, episode - 100):episode])) if len(scores) >= episode else None
-
-
 def curve_table(data: dict, rows: list[tuple[str, list[str]]], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
     """Each run's trailing-100 mean at a few episodes (a run stopped by hand included, flagged), and its outcome."""
     head = " | ".join(f"mean at {a}" for a in at)
     lines = [f"| run (`results.json` key) | {head} | outcome |", "|---" * (len(at) + 2) + "|"]
     for name, keys in rows:
         for e in sorted(load_entries(data, [k for k in keys if _has(data, k)]), key=lambda e: e["seed"]):
-            means = [_trailing(e["scores"], a) for a in at]  # "-" past a run's last episode
+            trailing = trailing_means(e["scores"])
+            means = [trailing[a - 1] if len(trailing) >= a else None for a in at]  # "-" past a run's last episode
             cells = " | ".join("-" if m is None else f"{m:.2f}" for m in means)
             if e["solved_episode"] is not None:
                 outcome = f"solved at {e['solved_episode']}"

@@ -151,6 +151,12 @@ def _budget(entry: dict) -> int:
     return int(words[words.index("--episodes") + 1]) if "--episodes" in words else 300
 
 
+def trailing_means(scores: list[float]) -> np.ndarray:
+    """The trailing-100 mean after each episode (fewer than 100 at first): (episodes,)."""
+    s = np.asarray(scores, dtype=float)
+    return np.array([s[max(0, i - SOLVED_WINDOW + 1):i + 1].mean() for i in range(len(s))])
+
+
 def plot(entries: list[dict], path: str, title: str) -> None:
     """Each seed's trailing-100 mean against episodes, their median bold, the bar at 30; saved as PNG."""
     import matplotlib
@@ -162,10 +168,9 @@ def plot(entries: list[dict], path: str, title: str) -> None:
     curves = []
     colours = plt.get_cmap("viridis")(np.linspace(0, 0.9, len(entries)))  # no red: red is the bar
     for e, colour in zip(sorted(entries, key=lambda e: e["seed"]), colours, strict=True):
-        s = np.asarray(e["scores"])
-        means = np.array([s[max(0, i - SOLVED_WINDOW + 1):i + 1].mean() for i in range(len(s))])
+        means = trailing_means(e["scores"])
         curves.append(means)
-        ax.plot(np.arange(1, len(s) + 1), means, lw=1, alpha=0.7, color=colour, label=f"seed {e['seed']}")
+        ax.plot(np.arange(1, len(means) + 1), means, lw=1, alpha=0.7, color=colour, label=f"seed {e['seed']}")
     longest = max(len(c) for c in curves)
     # A solved run stops at its solving episode; past it, it counts at its last mean (at least 30).
     padded = np.array([np.pad(c, (0, longest - len(c)), mode="edge") for c in curves])

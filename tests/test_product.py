@@ -90,6 +90,11 @@ def test_headline_states_the_sweep_summary():
     assert f"solved {s20['solved']} of {s20['runs']} seeds within {s20['budget']} episodes" in headline
 
 
+def _as_recorded(cfg: A.DDPGConfig) -> dict:
+    """A config as results.json holds it: through JSON, so tuples come back as lists."""
+    return json.loads(json.dumps(dataclasses.asdict(cfg)))
+
+
 def test_headline_runs_used_todays_default_config():
     """The runs behind the headline rows trained with what DDPGConfig.for_arms gives now, field by field."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -100,9 +105,8 @@ def test_headline_runs_used_todays_default_config():
             entry = RESULTS.get(key)
             if entry is None:
                 continue
-            today = dataclasses.asdict(A.DDPGConfig.for_arms(entry["arms"], seed=entry["seed"]))
-            recorded = {k: tuple(v) if isinstance(v, list) else v for k, v in entry["config"].items()}
-            assert recorded == today, f"{key} ran another config than today's default"
+            today = _as_recorded(A.DDPGConfig.for_arms(entry["arms"], seed=entry["seed"]))
+            assert entry["config"] == today, f"{key} ran another config than today's default"
             assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
 
 
@@ -134,8 +138,7 @@ def test_report_preset_figures_are_the_recorded_ones():
     assert all(r["stopped"] and r["preset"] == "report" for r in runs)
     assert f"stopped at {min(r['episodes_run'] for r in runs)} of {runs[0]['budget']} episodes" in text
     assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in text
-    assert runs[0]["config"] == {k: list(v) if isinstance(v, tuple) else v
-                                 for k, v in dataclasses.asdict(A.DDPGConfig.report(seed=0)).items()}
+    assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
