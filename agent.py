@@ -5,7 +5,7 @@ in [-1, 1], or any Gymnasium vector env of such envs. Pieces:
 
 - :class:`DDPGConfig`: every hyperparameter, printable as a Markdown table.
 - :class:`ReplayBuffer`: a preallocated numpy ring buffer; it can hand a share of each
-  batch to a goal-relabelling function (``DDPGConfig.relabel_share``, off by default).
+  batch to a goal-relabelling function (``DDPGConfig.relabel_share``, 0.8 by default).
 - :class:`OUNoise`: Ornstein-Uhlenbeck exploration noise, one process per arm.
 - :class:`Agent`: act, store and learn, save and load.
 - :func:`train` and :func:`evaluate`: the loops the notebook calls.
@@ -140,7 +140,10 @@ class DDPGConfig:
         episodes of 20 arms. The learning schedule stays one arm's, 15 updates
         every 10 steps: twenty arms give each update more varied data, not
         fewer updates (an earlier default, 10 updates every 20 steps, made a
-        third of the updates and solved 1 of 5 seeds; Report.md, appendix A).
+        third of the updates and solved 1 of 5 seeds). The default preset also
+        switches on TD3's three tricks for many arms (:data:`MANY_ARMS_TD3`):
+        without them, DDPG on twenty arms left some seeds stalled below 30
+        (Report.md, section 5 compares the two on the same seeds).
 
         Args:
             num_arms: Arms acting at once (1 for a single env).
@@ -152,6 +155,8 @@ class DDPGConfig:
         fields: dict[str, Any] = dict(PRESETS[preset])
         if num_arms > 1 and preset != "report":
             fields.update(buffer_size=1_000_000)
+            if preset == "default":
+                fields.update(MANY_ARMS_TD3)
         fields.update(overrides)
         return cls(**fields)
 
@@ -168,6 +173,8 @@ class DDPGConfig:
         return "\n".join(rows)
 
 
+MANY_ARMS_TD3: dict[str, Any] = dict(twin_critics=True, target_noise=0.2, policy_delay=2)
+"""TD3's tricks at its paper's values (noise clip 0.5 is the field's default): on in the default for many arms."""
 _ADDITIONS_OFF: dict[str, Any] = dict(relabel_share=0.0, relabel_achieved=0.0, twin_critics=False,
                                       target_noise=0.0, policy_delay=1)
 PRESETS: dict[str, dict[str, Any]] = {
@@ -180,7 +187,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named configs, as fields that differ from the defaults:
 
 - ``"default"``: the defaults, which the notebook trains: DDPG with goal
-  relabelling on 80% of each batch, half of those goals near the hand.
+  relabelling on 80% of each batch, half of those goals near the hand; for
+  many arms, TD3's three tricks too (:meth:`DDPGConfig.for_arms`).
 - ``"ddpg"``: the defaults with every addition to the paper's DDPG switched off
   (goal relabelling and TD3's three tricks): this project's DDPG before them.
 - ``"report"``: the original report's DDPG: 20 updates every 5 steps, constant

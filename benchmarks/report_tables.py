@@ -33,21 +33,27 @@ BLOCK = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
 # (tuning/1arm_relabel0.8_achieved0.5); the code's numbers are the same (its first episodes repeat exactly).
 FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
               + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
-# Twenty arms: the default's schedule ran first as a probe (tuning/20arm_learn10x15, its settings by --set);
-# tests/test_product.py checks that every run these two rows quote trained with today's default config.
-FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_learn10x15", list(range(6))))
+# Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
+# settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
+FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
 ABLATIONS = [
     ("without goals near the hand (`relabel_achieved` 0; earlier session)",
      run_keys("archive/runs/tuning", 1, "_relabel0.8", list(range(5)))),
     ("without relabelling (the `ddpg` preset; earlier session)",
      ["archive/runs/notebook"] + run_keys("archive/runs/solve", 1, "", [1, 2, 3, 4])),
 ]
+# The twenty-arm default without its TD3 tricks: the default of the session before, on the same six seeds.
+ABLATIONS_20ARM = [
+    ("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6)))),
+]
 # Probes of other settings, hardest seeds first; a probe stopped once those failed
 # (the one-arm one: seeds 0 and 1 stopped at episode 27, flagged so) lists its full runs only.
 PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
-    ("twenty arms, the earlier default: 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
+    ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
+    ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
+     run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
 ]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 
@@ -204,7 +210,8 @@ def tables(data: dict) -> dict[str, str]:
         "seeds_1arm": per_seed_table(data, FINAL_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
         "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
-            tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS]),  # the same five seeds in every row
+            tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS,  # the same five seeds in every one-arm row
+                                     FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
         "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])]),
         "probes": sweep_table(data, PROBES),
         "harness": harness_table(data),

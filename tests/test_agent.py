@@ -190,8 +190,12 @@ def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(1) == A.DDPGConfig()
     cfg = A.DDPGConfig.for_arms(20, seed=4)
     assert cfg.seed == 4 and cfg.buffer_size == 1_000_000
-    # Only the buffer grows with the arms: the schedule and every other field stay one arm's.
-    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000)
+    # Many arms: the buffer grows and TD3's tricks join; the schedule and every other field stay one arm's.
+    assert cfg.twin_critics and cfg.target_noise == 0.2 and cfg.policy_delay == 2
+    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.MANY_ARMS_TD3)
+    # The ddpg preset keeps every addition off, for any number of arms.
+    assert A.DDPGConfig.for_arms(20, "ddpg") == A.DDPGConfig.for_arms(1, "ddpg", buffer_size=1_000_000)
+    assert A.DDPGConfig.for_arms(20, twin_critics=False).twin_critics is False  # overrides come last
     assert A.DDPGConfig.for_arms(20, "report") == A.DDPGConfig.report()
     with pytest.raises(ValueError, match="unknown preset"):
         A.DDPGConfig.for_arms(1, "fast")

@@ -141,6 +141,29 @@ def test_report_preset_figures_are_the_recorded_ones():
     assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
 
 
+def test_twenty_arm_figures_are_the_recorded_ones():
+    """Section 5's twenty-arm prose: the sweep's median and worst, the seconds an episode, the probe's bests."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+    import sweep
+
+    def seconds_per_episode(keys: list[str]) -> float:
+        entries = [RESULTS[k] for k in keys]
+        return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+    final, without = report_tables.FINAL_20ARM[1], report_tables.ABLATIONS_20ARM[0][1]
+    s = sweep.summarise(sweep.load_entries(RESULTS, final))
+    text = " ".join(REPORT.split())
+    assert f"at a median of {s['median_episodes']:.0f} (worst {s['worst_episodes']:.0f})" in text
+    assert f"({seconds_per_episode(final):.1f} s an episode, not {seconds_per_episode(without):.1f}): " \
+           f"{s['median_minutes']:.1f} minutes, not 3" in text
+    w = sweep.summarise(sweep.load_entries(RESULTS, without))
+    assert f"at a median of {s['median_episodes']:.0f} (without the tricks: {w['solved']} of {w['runs']})" in text
+    probe = [RESULTS[k] for k in report_tables.PROBES[-1][1]]
+    assert all(e["config"]["lr_critic"] == 1e-3 and not e["config"]["twin_critics"] for e in probe)
+    assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in text
+
+
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     assert len(main) <= 12_000, len(main)
@@ -173,6 +196,12 @@ def test_docs_quote_the_env_and_config_constants():
                  f"{cfg.ou_sigma_min:g}", f"gradient norm clipped at {cfg.critic_grad_clip:g}"):
         assert text in REPORT, text
     assert cfg.relabel_achieved == 0.5 and "half of them near the hand" in REPORT
+    many = A.DDPGConfig.for_arms(20)
+    text = " ".join(REPORT.split())
+    assert many.twin_critics and "twin critics, the target taking the smaller" in text
+    assert f"noise of std {many.target_noise:g}, clipped at {many.target_noise_clip:g}" in text
+    assert many.policy_delay == 2 and "updated every second critic update" in text
+    assert f"grows the buffer to {many.buffer_size:.0e}".replace("e+0", "e") in text
     import inspect
 
     spread = inspect.signature(reacher_env.relabel_goals).parameters["achieved_spread"].default
