@@ -519,6 +519,26 @@ def test_train_on_vector_env_stores_every_arm():
         A.train(envs, A.Agent(33, 4, tiny_config()), n_episodes=1, progress=False)
 
 
+def test_many_arm_default_trains_saves_and_loads(tmp_path):
+    """The default for many arms (relabelling and TD3's tricks) runs end to end on a vector env."""
+    envs = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=40)
+    cfg = A.DDPGConfig.for_arms(3, buffer_size=5000, batch_size=32, warmup=64, learn_updates=2,
+                                actor_units=(32, 32), critic_units=(32, 32), seed=3)
+    assert cfg.twin_critics and cfg.policy_delay == 2 and cfg.relabel_share > 0
+    agent = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+    select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=40)
+    result = A.train(envs, agent, n_episodes=2, checkpoint_dir=tmp_path, progress=False,
+                     select_env=select, select_every=1)
+    assert result.checkpoint_episode in (1, 2)
+    # Learning phases every 10 steps from step 30, when the buffer (3 rows a step) first holds warmup's 64.
+    assert len(result.scores) == 2 and agent.updates == len(range(30, 81, 10)) * cfg.learn_updates
+    loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+    loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
+    states = torch.zeros(3, 33)
+    assert not torch.equal(loaded.actor(states), A.Agent(33, 4, cfg, num_arms=3,
+                                                         relabel=reacher_env.relabel_goals).actor(states))
+
+
 @pytest.mark.slow
 def test_train_stops_cleanly_on_ctrl_c(tmp_path):
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=50)
