@@ -51,6 +51,7 @@ ABLATIONS_20ARM = [
 PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
+    ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", [1, 9])),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),

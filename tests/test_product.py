@@ -162,6 +162,11 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     probe = [RESULTS[k] for k in report_tables.PROBES[-1][1]]
     assert all(e["config"]["lr_critic"] == 1e-3 and not e["config"]["twin_critics"] for e in probe)
     assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in text
+    one_arm = [RESULTS[f"tuning/1arm_td3/seed{seed}"] for seed in (1, 9)]
+    default = [RESULTS[f"sweep/1arm/seed{seed}"]["solved_episode"] for seed in (1, 9)]
+    assert all(e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **A.MANY_ARMS_TD3)) for e in one_arm)
+    assert f"1 and 9 ({default[0]} episodes each by default), TD3's tricks solved at " \
+           f"{one_arm[0]['solved_episode']} and {one_arm[1]['solved_episode']}" in text and default[0] == default[1]
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
