@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 RESULTS = json.loads((ROOT / "results.json").read_text())
 NOTEBOOK_RUN = RESULTS["notebook"]
 REPORT = (ROOT / "Report.md").read_text()
+REPORT_TEXT = " ".join(REPORT.split())  # its words one space apart: prose figures wrap across lines
 
 
 @pytest.mark.slow
@@ -123,21 +124,19 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
     updates = reacher_env.MAX_EPISODE_STEPS // cfg.learn_every * cfg.learn_updates
     median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
     minutes = floor * updates * median / 60_000
-    text = " ".join(REPORT.split())
     assert f"at {updates:,} updates an episode, the matrix products alone of the median run's {median:.0f} " \
            f"episodes take {minutes:.1f} minutes on one thread here ({floor} ms an update, " \
-           f"`speed/learner_1thread`; {ours} ms with the rest)" in text
-    assert f"update costs {ours} ms and its matrix products alone {floor} ms" in text
+           f"`speed/learner_1thread`; {ours} ms with the rest)" in REPORT_TEXT
+    assert f"update costs {ours} ms and its matrix products alone {floor} ms" in REPORT_TEXT
     assert f"The default's {updates:,} updates an episode over the median run's {median:.0f} episodes are " \
-           f"{minutes:.1f} minutes of matrix products alone" in text
+           f"{minutes:.1f} minutes of matrix products alone" in REPORT_TEXT
 
 
 def test_report_preset_figures_are_the_recorded_ones():
     runs = [RESULTS[f"sweep/1arm_report/seed{seed}"] for seed in (0, 1)]
-    text = " ".join(REPORT.split())
     assert all(r["stopped"] and r["preset"] == "report" for r in runs)
-    assert f"stopped at {min(r['episodes_run'] for r in runs)} of {runs[0]['budget']} episodes" in text
-    assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in text
+    assert f"stopped at {min(r['episodes_run'] for r in runs)} of {runs[0]['budget']} episodes" in REPORT_TEXT
+    assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in REPORT_TEXT
     assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
 
 
@@ -153,20 +152,21 @@ def test_twenty_arm_figures_are_the_recorded_ones():
 
     final, without = report_tables.FINAL_20ARM[1], report_tables.ABLATIONS_20ARM[0][1]
     s = sweep.summarise(sweep.load_entries(RESULTS, final))
-    text = " ".join(REPORT.split())
-    assert f"at a median of {s['median_episodes']:.0f} (worst {s['worst_episodes']:.0f})" in text
+    assert f"at a median of {s['median_episodes']:.0f} (worst {s['worst_episodes']:.0f})" in REPORT_TEXT
     assert f"({seconds_per_episode(final):.1f} s an episode, not {seconds_per_episode(without):.1f}): " \
-           f"{s['median_minutes']:.1f} minutes, not 3" in text
+           f"{s['median_minutes']:.1f} minutes, not 3" in REPORT_TEXT
     w = sweep.summarise(sweep.load_entries(RESULTS, without))
-    assert f"at a median of {s['median_episodes']:.0f} (without the tricks: {w['solved']} of {w['runs']})" in text
+    assert f"at a median of {s['median_episodes']:.0f} (without the tricks: {w['solved']} of {w['runs']})" \
+        in REPORT_TEXT
     probe = [RESULTS[k] for k in report_tables.PROBES[-1][1]]
     assert all(e["config"]["lr_critic"] == 1e-3 and not e["config"]["twin_critics"] for e in probe)
-    assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in text
+    assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in REPORT_TEXT
     one_arm = [RESULTS[f"tuning/1arm_td3/seed{seed}"] for seed in (1, 9)]
     default = [RESULTS[f"sweep/1arm/seed{seed}"]["solved_episode"] for seed in (1, 9)]
     assert all(e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **A.MANY_ARMS_TD3)) for e in one_arm)
+    assert default[0] == default[1]
     assert f"1 and 9 ({default[0]} episodes each by default), TD3's tricks solved at " \
-           f"{one_arm[0]['solved_episode']} and {one_arm[1]['solved_episode']}" in text and default[0] == default[1]
+           f"{one_arm[0]['solved_episode']} and {one_arm[1]['solved_episode']}" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
@@ -202,11 +202,10 @@ def test_docs_quote_the_env_and_config_constants():
         assert text in REPORT, text
     assert cfg.relabel_achieved == 0.5 and "half of them near the hand" in REPORT
     many = A.DDPGConfig.for_arms(20)
-    text = " ".join(REPORT.split())
-    assert many.twin_critics and "twin critics, the target taking the smaller" in text
-    assert f"noise of std {many.target_noise:g}, clipped at {many.target_noise_clip:g}" in text
-    assert many.policy_delay == 2 and "updated every second critic update" in text
-    assert f"grows the buffer to {many.buffer_size:.0e}".replace("e+0", "e") in text
+    assert many.twin_critics and "twin critics, the target taking the smaller" in REPORT_TEXT
+    assert f"noise of std {many.target_noise:g}, clipped at {many.target_noise_clip:g}" in REPORT_TEXT
+    assert many.policy_delay == 2 and "updated every second critic update" in REPORT_TEXT
+    assert f"grows the buffer to {many.buffer_size:.0e}".replace("e+0", "e") in REPORT_TEXT
     import inspect
 
     spread = inspect.signature(reacher_env.relabel_goals).parameters["achieved_spread"].default
