@@ -143,7 +143,8 @@ class DDPGConfig:
         third of the updates and solved 1 of 5 seeds). The default preset also
         switches on TD3's three tricks for many arms (:data:`MANY_ARMS_TD3`):
         without them, DDPG on twenty arms left some seeds stalled below 30
-        (Report.md, section 5 compares the two on the same seeds).
+        (Report.md, section 5 compares the two on the same seeds). What each
+        preset changes for many arms is in :data:`MANY_ARMS`.
 
         Args:
             num_arms: Arms acting at once (1 for a single env).
@@ -153,10 +154,8 @@ class DDPGConfig:
         if preset not in PRESETS:
             raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
         fields: dict[str, Any] = dict(PRESETS[preset])
-        if num_arms > 1 and preset != "report":
-            fields.update(buffer_size=1_000_000)
-            if preset == "default":
-                fields.update(MANY_ARMS_TD3)
+        if num_arms > 1:
+            fields.update(MANY_ARMS[preset])
         fields.update(overrides)
         return cls(**fields)
 
@@ -197,6 +196,12 @@ PRESETS: dict[str, dict[str, Any]] = {
   first full batch. Where its text and table disagree, the text is taken
   (every 5 steps, not 4; sigma 0.1, not the table's 0.01).
 """
+MANY_ARMS: dict[str, dict[str, Any]] = {
+    "default": dict(buffer_size=1_000_000, **MANY_ARMS_TD3),
+    "ddpg": dict(buffer_size=1_000_000),  # every addition stays off
+    "report": {},  # the report's settings as written, whatever the arms
+}
+"""Each preset's fields changed for more than one arm (see :meth:`DDPGConfig.for_arms`)."""
 
 
 def _field_docs() -> dict[str, str]:

@@ -197,6 +197,7 @@ def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(20, "ddpg") == A.DDPGConfig.for_arms(1, "ddpg", buffer_size=1_000_000)
     assert A.DDPGConfig.for_arms(20, twin_critics=False).twin_critics is False  # overrides come last
     assert A.DDPGConfig.for_arms(20, "report") == A.DDPGConfig.report()
+    assert set(A.MANY_ARMS) == set(A.PRESETS)  # every preset says what many arms change
     with pytest.raises(ValueError, match="unknown preset"):
         A.DDPGConfig.for_arms(1, "fast")
 
