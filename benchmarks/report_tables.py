@@ -213,7 +213,9 @@ def tables(data: dict) -> dict[str, str]:
         "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
             tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS,  # the same five seeds in every one-arm row
                                      FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
-        "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])]),
+        # 264: the episode at which the original report's run solved the Unity arm.
+        "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])],
+                                     at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
         "harness": harness_table(data),
         "sb3": sb3_table(data),

@@ -133,11 +133,18 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
 
 
 def test_report_preset_figures_are_the_recorded_ones():
+    """Section 5 and appendix A on the report preset: the full 300-episode budget, its bests, its minutes."""
     runs = [RESULTS[f"sweep/1arm_report/seed{seed}"] for seed in (0, 1)]
-    assert all(r["stopped"] and r["preset"] == "report" for r in runs)
-    assert f"stopped at {min(r['episodes_run'] for r in runs)} of {runs[0]['budget']} episodes" in REPORT_TEXT
+    assert all(not r["stopped"] and r["preset"] == "report" for r in runs)
+    assert all(r["solved_episode"] is None and r["episodes_run"] == r["budget"] == 300 for r in runs)
+    assert "solved neither seed 0 nor 1 in 300 episodes" in REPORT_TEXT
     assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in REPORT_TEXT
+    seconds = 60 * sum(r["wall_minutes"] for r in runs) / sum(r["episodes_run"] for r in runs)
+    assert f"4,000 an episode, {seconds:.1f} s an episode here" in REPORT_TEXT
+    assert f"took {runs[0]['wall_minutes']:.0f} and {runs[1]['wall_minutes']:.0f} minutes" in REPORT_TEXT
     assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
+    report = A.DDPGConfig.report()
+    assert report.learn_updates * reacher_env.MAX_EPISODE_STEPS // report.learn_every == 4000
 
 
 def test_twenty_arm_figures_are_the_recorded_ones():
