@@ -96,6 +96,16 @@ def _as_recorded(cfg: A.DDPGConfig) -> dict:
     return json.loads(json.dumps(dataclasses.asdict(cfg)))
 
 
+def _updates_an_episode(cfg: A.DDPGConfig) -> int:
+    """Learning updates in one full episode: a phase of learn_updates every learn_every steps."""
+    return reacher_env.MAX_EPISODE_STEPS // cfg.learn_every * cfg.learn_updates
+
+
+def _seconds_an_episode(entries: list[dict]) -> float:
+    """Wall seconds an episode over recorded runs, each weighted by its episodes."""
+    return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+
 def test_headline_runs_used_todays_default_config():
     """The runs behind the headline rows trained with what DDPGConfig.for_arms gives now, field by field."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -121,7 +131,7 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
     row = rows["ms per update (baseline: the matrix products alone, a floor)"]
     ours, floor = row["ours"], row["baseline"]
     cfg = A.DDPGConfig()
-    updates = reacher_env.MAX_EPISODE_STEPS // cfg.learn_every * cfg.learn_updates
+    updates = _updates_an_episode(cfg)
     median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
     minutes = floor * updates * median / 60_000
     assert f"at {updates:,} updates an episode, the matrix products alone of the median run's {median:.0f} " \
@@ -139,12 +149,10 @@ def test_report_preset_figures_are_the_recorded_ones():
     assert all(r["solved_episode"] is None and r["episodes_run"] == r["budget"] == 300 for r in runs)
     assert "solved neither seed 0 nor 1 in 300 episodes" in REPORT_TEXT
     assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in REPORT_TEXT
-    seconds = 60 * sum(r["wall_minutes"] for r in runs) / sum(r["episodes_run"] for r in runs)
-    assert f"4,000 an episode, {seconds:.1f} s an episode here" in REPORT_TEXT
+    assert f"4,000 an episode, {_seconds_an_episode(runs):.1f} s an episode here" in REPORT_TEXT
     assert f"took {runs[0]['wall_minutes']:.0f} and {runs[1]['wall_minutes']:.0f} minutes" in REPORT_TEXT
     assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
-    report = A.DDPGConfig.report()
-    assert report.learn_updates * reacher_env.MAX_EPISODE_STEPS // report.learn_every == 4000
+    assert _updates_an_episode(A.DDPGConfig.report()) == 4000
 
 
 def test_twenty_arm_figures_are_the_recorded_ones():
@@ -153,14 +161,11 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     import report_tables
     import sweep
 
-    def seconds_per_episode(keys: list[str]) -> float:
-        entries = [RESULTS[k] for k in keys]
-        return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
-
     final, without = report_tables.FINAL_20ARM[1], report_tables.ABLATIONS_20ARM[0][1]
     s = sweep.summarise(sweep.load_entries(RESULTS, final))
     assert f"at a median of {s['median_episodes']:.0f} (worst {s['worst_episodes']:.0f})" in REPORT_TEXT
-    assert f"({seconds_per_episode(final):.1f} s an episode, not {seconds_per_episode(without):.1f}): " \
+    assert f"({_seconds_an_episode([RESULTS[k] for k in final]):.1f} s an episode, " \
+           f"not {_seconds_an_episode([RESULTS[k] for k in without]):.1f}): " \
            f"{s['median_minutes']:.1f} minutes, not 3" in REPORT_TEXT
     w = sweep.summarise(sweep.load_entries(RESULTS, without))
     assert f"at a median of {s['median_episodes']:.0f} (without the tricks: {w['solved']} of {w['runs']})" \
