@@ -8,6 +8,8 @@ Side by side in one process, at the same batch size and network sizes:
 - ours with ``LeanAdam``: the same, but each Adam step a direct call of the private
   ``torch._fused_adam_`` (the same kernel without torch.optim's bookkeeping), as agent.py
   did before: kept here only to show what the public API costs;
+- ours compiled: the same, each network's forward through ``torch.compile`` (inductor,
+  static shapes), to see whether fusing the small ops beats eager at these sizes;
 - baseline: the course template's way: a deque of namedtuples sampled with
   ``random.sample`` and stacked sample by sample with ``np.vstack``, full backward
   passes, and a Python loop over parameters for the soft update;
@@ -193,6 +195,14 @@ def main() -> None:
     lean.memory.add(*data)
     lean.actor_optimizer = LeanAdam(lean._actor_params, cfg.lr_actor)
     lean.critic_optimizer = LeanAdam(lean._critic_params, cfg.lr_critic, cfg.weight_decay)
+    compiled = A.Agent(S, ACT, cfg, device)
+    compiled.memory.add(*data)
+    for net in compiled._all_networks():
+        net.from_standardised = torch.compile(net.from_standardised, dynamic=False)
+    t0 = time.perf_counter()
+    for _ in range(3):  # compiles the forward and backward graphs
+        compiled.learn(compiled.memory.sample(cfg.batch_size))
+    compile_seconds = time.perf_counter() - t0
     base = TemplateLearner(cfg, device)
     for i in range(n_fill):
         base.add(data[0][i], data[1][i], float(data[2][i]), data[3][i], bool(data[4][i]))
@@ -206,13 +216,17 @@ def main() -> None:
         for _ in range(args.updates):
             lean.learn(lean.memory.sample(cfg.batch_size))
 
+    def run_compiled():
+        for _ in range(args.updates):
+            compiled.learn(compiled.memory.sample(cfg.batch_size))
+
     def run_base():
         for _ in range(args.updates):
             base.learn(base.sample())
 
-    best = {"ours": 0.0, "lean": 0.0, "baseline": 0.0}
+    best = {"ours": 0.0, "lean": 0.0, "compiled": 0.0, "baseline": 0.0}
     for _ in range(args.repeats):  # interleaved, so all see the same machine load
-        for name, fn in (("ours", run_ours), ("lean", run_lean), ("baseline", run_base)):
+        for name, fn in (("ours", run_ours), ("lean", run_lean), ("compiled", run_compiled), ("baseline", run_base)):
             t0 = time.perf_counter()
             fn()
             best[name] = max(best[name], args.updates / (time.perf_counter() - t0))
@@ -226,6 +240,9 @@ def main() -> None:
           f"   speed-up {best['ours'] / best['baseline']:.2f}x (target 2x)")
     print(f"ours with LeanAdam (private API) {best['lean']:8.1f} updates/s {1e3 / best['lean']:6.2f} ms/update"
           f"   {best['lean'] / best['ours']:.3f}x torch.optim.Adam(fused=True)")
+    print(f"ours, networks torch.compile'd  {best['compiled']:8.1f} updates/s "
+          f"{1e3 / best['compiled']:6.2f} ms/update   {best['compiled'] / best['ours']:.3f}x eager "
+          f"(compiling took {compile_seconds:.0f} s)")
     print(f"matrix products alone (floor)    {1 / floor:8.1f} updates/s {1e3 * floor:6.2f} ms/update"
           f"   ours is {1e3 / best['ours'] / (1e3 * floor):.2f}x the floor")
 
@@ -253,6 +270,8 @@ def main() -> None:
              "baseline": ms["baseline"], "ratio": round(ms["baseline"] / ms["ours"], 2)},
             {"what": "ms per update (baseline: ours with the private fused Adam)", "ours": ms["ours"],
              "baseline": ms["lean"], "ratio": round(ms["lean"] / ms["ours"], 3)},
+            {"what": "ms per update (baseline: ours with each network torch.compile'd)", "ours": ms["ours"],
+             "baseline": ms["compiled"], "ratio": round(ms["compiled"] / ms["ours"], 2)},
             {"what": "ms per update (baseline: the matrix products alone, a floor)", "ours": ms["ours"],
              "baseline": round(1e3 * floor, 2), "ratio": round(1e3 * floor / ms["ours"], 2)},
             {"what": "us per relabelled batch, a phase in one go (baseline: one at a time)",

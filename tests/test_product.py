@@ -121,6 +121,45 @@ def test_headline_runs_used_todays_default_config():
             assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
 
 
+def test_one_arm_ablation_runs_differ_from_the_default_by_their_one_field():
+    """The ablation row without goals near the hand ran today's one-arm default with relabel_achieved 0 alone."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+
+    name, keys = report_tables.ABLATIONS[0]
+    assert "`relabel_achieved` 0" in name and len(keys) == 5
+    for key in keys:
+        entry = RESULTS[key]
+        assert not entry["stopped"] and entry["preset"] == "default", key
+        assert entry["config"] == _as_recorded(A.DDPGConfig(seed=entry["seed"], relabel_achieved=0.0)), key
+    without = [RESULTS[k] for k in keys]
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.FINAL_1ARM[1]}
+    solved = sum(e["solved_episode"] is not None for e in without)
+    assert f"goals near the hand took {solved} of 5 seeds to " \
+           f"{sum(default[e['seed']]['solved_episode'] is not None for e in without)} here" in REPORT_TEXT
+    worst = min(without, key=lambda e: e["best_mean100"])
+    assert worst["solved_episode"] is None
+    assert f"without them seed {worst['seed']} stalled, best trailing mean {worst['best_mean100']:.2f}; " \
+           f"with them it solved at {default[worst['seed']]['solved_episode']}" in REPORT_TEXT
+
+
+def test_report_speed_prose_matches_the_speed_records():
+    """Appendix A's sentences on the learner: ms an update against the template, fused Adam, torch.compile."""
+    two = {r["what"].split("(baseline: ")[1]: r for r in RESULTS["speed/learner"]["rows"]}
+    one = {r["what"].split("(baseline: ")[1]: r for r in RESULTS["speed/learner_1thread"]["rows"]}
+    template, lean = two["the course template's style)"], two["ours with the private fused Adam)"]
+    compiled_name = "ours with each network torch.compile'd)"
+    compiled, compiled_1 = two[compiled_name], one[compiled_name]
+    assert f"an update costs {template['ours']} ms against the course template's {template['baseline']} " \
+           f"({template['ratio']}x)" in REPORT_TEXT
+    assert f"which takes {lean['ratio']}x the time here ({1 - lean['ratio']:.0%} less" in REPORT_TEXT
+    assert compiled["baseline"] > compiled["ours"] and compiled_1["baseline"] > compiled_1["ours"]
+    assert f"made an update slower: {compiled['baseline']} ms ({compiled_1['baseline']} on one thread, " \
+           f"against {compiled_1['ours']})" in REPORT_TEXT
+    assert f"speeds one update only {compiled_1['ours'] / compiled['ours']:.2f}x ({compiled_1['ours']} to " \
+           f"{compiled['ours']} ms" in REPORT_TEXT
+
+
 def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
     """The matrix products alone of the median one-arm run: floor ms x updates an episode x median episodes."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
