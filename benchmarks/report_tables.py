@@ -45,12 +45,14 @@ ABLATIONS = [
 ABLATIONS_20ARM = [
     ("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6)))),
 ]
+TD3_1ARM_SEEDS = [0, 1, 2, 3, 4, 9]  # one arm's two slowest seeds (1, 9) first, then 0-4 for five paired ones
 # Probes of other settings, hardest seeds first; a probe stopped once those failed
 # (the one-arm one: seeds 0 and 1 stopped at episode 27, flagged so) lists its full runs only.
 PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
-    ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", [1, 9])),
+    ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)),
+    ("default, one arm, the same seeds", [k for k in FINAL_1ARM[1] if int(k.rsplit("seed", 1)[1]) in TD3_1ARM_SEEDS]),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),

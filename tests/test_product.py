@@ -212,12 +212,17 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     probe = [RESULTS[k] for k in report_tables.PROBES[-1][1]]
     assert all(e["config"]["lr_critic"] == 1e-3 and not e["config"]["twin_critics"] for e in probe)
     assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in REPORT_TEXT
-    one_arm = [RESULTS[f"tuning/1arm_td3/seed{seed}"] for seed in (1, 9)]
-    default = [RESULTS[f"sweep/1arm/seed{seed}"]["solved_episode"] for seed in (1, 9)]
+    probes = dict(report_tables.PROBES)
+    one_arm = [RESULTS[k] for k in probes["one arm with TD3's tricks (twenty arms' default)"]]
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in probes["default, one arm, the same seeds"]}
     assert all(e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **A.MANY_ARMS_TD3)) for e in one_arm)
-    assert default[0] == default[1]
-    assert f"1 and 9 ({default[0]} episodes each by default), TD3's tricks solved at " \
-           f"{one_arm[0]['solved_episode']} and {one_arm[1]['solved_episode']}" in REPORT_TEXT
+    assert sorted(default) == sorted(e["seed"] for e in one_arm) == report_tables.TD3_1ARM_SEEDS
+    assert all(e["solved_episode"] is not None for e in default.values())
+    solved = sum(e["solved_episode"] is not None for e in one_arm)
+    worst = min(one_arm, key=lambda e: e["best_mean100"])
+    assert f"TD3's tricks solved {solved} of {len(one_arm)} seeds (0-4 and 9; the default all {len(default)}): " \
+           f"seed {worst['seed']} never learnt (best trailing mean {worst['best_mean100']:.2f}, against " \
+           f"{default[worst['seed']]['solved_episode']} by default)" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
