@@ -156,8 +156,8 @@ def test_report_speed_prose_matches_the_speed_records():
     assert compiled["baseline"] > compiled["ours"] and compiled_1["baseline"] > compiled_1["ours"]
     assert f"made an update slower: {compiled['baseline']} ms ({compiled_1['baseline']} on one thread, " \
            f"against {compiled_1['ours']})" in REPORT_TEXT
-    assert f"speeds one update only {compiled_1['ours'] / compiled['ours']:.2f}x ({compiled_1['ours']} to " \
-           f"{compiled['ours']} ms" in REPORT_TEXT
+    ours_1, ours_2 = one["the course template's style)"]["ours"], template["ours"]  # eager, one and two threads
+    assert f"speeds one update only {ours_1 / ours_2:.2f}x ({ours_1} to {ours_2} ms" in REPORT_TEXT
 
 
 def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
