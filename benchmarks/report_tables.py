@@ -16,6 +16,7 @@ import json
 import os
 import re
 import sys
+from collections.abc import Iterable
 
 import numpy as np
 
@@ -27,6 +28,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
 REPORT = os.path.join(ROOT, "Report.md")
 BLOCK = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
+
+def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
+    """The keys (``.../seed<N>``) of ``keys`` whose seed is one of ``seeds``."""
+    wanted = set(seeds)
+    return [k for k in keys if int(k.rsplit("/seed", 1)[1]) in wanted]
+
 
 # The configurations the report compares: (row name, results keys of its runs).
 # Seeds 2 and 4 of the default ran first as a probe, with the same settings given by --set
@@ -52,7 +59,7 @@ PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
     ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)),
-    ("default, one arm, the same seeds", [k for k in FINAL_1ARM[1] if int(k.rsplit("seed", 1)[1]) in TD3_1ARM_SEEDS]),
+    ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1], TD3_1ARM_SEEDS)),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
@@ -211,8 +218,8 @@ def tables(data: dict) -> dict[str, str]:
         "headline": sweep_table(data, [FINAL_1ARM, FINAL_20ARM]),
         "seeds_1arm": per_seed_table(data, FINAL_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
-        "ablation": sweep_table(data, [("default, one arm", [k for k in FINAL_1ARM[1] if k.endswith(
-            tuple(f"/seed{i}" for i in range(5)))]), *ABLATIONS,  # the same five seeds in every one-arm row
+        "ablation": sweep_table(data, [("default, one arm", of_seeds(FINAL_1ARM[1], range(5))),
+                                       *ABLATIONS,  # the same five seeds in every one-arm row
                                      FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
         # 264: the episode at which the original report's run solved the Unity arm.
         "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])],
