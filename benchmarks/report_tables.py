@@ -45,8 +45,7 @@ FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8,
 FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
 ABLATIONS = [
     ("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_achieved0", list(range(5)))),
-    ("without relabelling (the `ddpg` preset; earlier session)",
-     ["archive/runs/notebook"] + run_keys("archive/runs/solve", 1, "", [1, 2, 3, 4])),
+    ("without relabelling (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5)))),
 ]
 # The twenty-arm default without its TD3 tricks: the default of the session before, on the same six seeds.
 ABLATIONS_20ARM = [

@@ -121,26 +121,43 @@ def test_headline_runs_used_todays_default_config():
             assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
 
 
-def test_one_arm_ablation_runs_differ_from_the_default_by_their_one_field():
-    """The ablation row without goals near the hand ran today's one-arm default with relabel_achieved 0 alone."""
+def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
+    """Each one-arm ablation row ran today's default, on its seeds, with its additions off and nothing else changed.
+
+    The rows remove the additions one after another: goals near the hand (``relabel_achieved`` 0), then
+    relabelling itself (the ``ddpg`` preset); the prose quotes each step's solve counts and worst seed.
+    """
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
 
-    name, keys = report_tables.ABLATIONS[0]
-    assert "`relabel_achieved` 0" in name and len(keys) == 5
-    for key in keys:
-        entry = RESULTS[key]
-        assert not entry["stopped"] and entry["preset"] == "default", key
-        assert entry["config"] == _as_recorded(A.DDPGConfig(seed=entry["seed"], relabel_achieved=0.0)), key
-    without = [RESULTS[k] for k in keys]
-    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.FINAL_1ARM[1]}
-    solved = sum(e["solved_episode"] is not None for e in without)
-    assert f"goals near the hand took {solved} of 5 seeds to " \
-           f"{sum(default[e['seed']]['solved_episode'] is not None for e in without)} here" in REPORT_TEXT
-    worst = min(without, key=lambda e: e["best_mean100"])
-    assert worst["solved_episode"] is None
-    assert f"without them seed {worst['seed']} stalled, best trailing mean {worst['best_mean100']:.2f}; " \
-           f"with them it solved at {default[worst['seed']]['solved_episode']}" in REPORT_TEXT
+    (near_name, near_keys), (ddpg_name, ddpg_keys) = report_tables.ABLATIONS
+    assert "`relabel_achieved` 0" in near_name and "`ddpg` preset" in ddpg_name
+    for keys, preset, off in ((near_keys, "default", {"relabel_achieved": 0.0}),
+                              (ddpg_keys, "ddpg", A.PRESETS["ddpg"])):
+        assert len(keys) == 5
+        for key in keys:
+            entry = RESULTS[key]
+            assert not entry["stopped"] and entry["preset"] == preset and entry["budget"] == 200, key
+            assert entry["config"] == _as_recorded(A.DDPGConfig(seed=entry["seed"], **off)), key
+    seeds = sorted(RESULTS[k]["seed"] for k in near_keys)
+    assert sorted(RESULTS[k]["seed"] for k in ddpg_keys) == seeds, "the rows must be paired on the same seeds"
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.of_seeds(report_tables.FINAL_1ARM[1], seeds)}
+    assert sorted(default) == seeds
+
+    def solved(entries: list[dict]) -> int:
+        return sum(e["solved_episode"] is not None for e in entries)
+
+    near, ddpg = [RESULTS[k] for k in near_keys], [RESULTS[k] for k in ddpg_keys]
+    assert f"relabelling with goals drawn as at reset took {solved(ddpg)} of 5 seeds to {solved(near)}, " \
+           f"and goals near the hand took {solved(near)} to {solved(default.values())}" in REPORT_TEXT
+    worst_ddpg, worst_near = (min(runs, key=lambda e: e["best_mean100"]) for runs in (ddpg, near))
+    assert worst_ddpg["solved_episode"] is None and worst_near["solved_episode"] is None
+    assert worst_ddpg["best_mean100"] < 10, "the prose says this seed never learnt"
+    assert f"Without relabelling seed {worst_ddpg['seed']} never learnt (best trailing mean " \
+           f"{worst_ddpg['best_mean100']:.2f})" in REPORT_TEXT
+    assert f"without goals near the hand seed {worst_near['seed']} stalled (best trailing mean " \
+           f"{worst_near['best_mean100']:.2f}; with them it solved at " \
+           f"{default[worst_near['seed']]['solved_episode']})" in REPORT_TEXT
 
 
 def test_report_speed_prose_matches_the_speed_records():
