@@ -64,6 +64,13 @@ PROBES = [
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
 ]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
+# Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
+# constant noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
+REPORT_PRESET_PROBES = [
+    ("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0])),
+    ("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0])),
+    ("the `ddpg` preset (all four)", run_keys("tuning", 1, "_ddpg", [0, 1])),
+]
 
 
 def _seeds_text(entries: list[dict]) -> str:
@@ -221,7 +228,7 @@ def tables(data: dict) -> dict[str, str]:
                                        *ABLATIONS,  # the same five seeds in every one-arm row
                                      FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
         # 264: the episode at which the original report's run solved the Unity arm.
-        "report_preset": curve_table(data, [REPORT_PRESET, ("default", FINAL_1ARM[1][:2])],
+        "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES, ("default", FINAL_1ARM[1][:2])],
                                      at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
         "harness": harness_table(data),

@@ -211,6 +211,32 @@ def test_report_preset_figures_are_the_recorded_ones():
     assert _updates_an_episode(A.DDPGConfig.report()) == 4000
 
 
+def test_report_preset_probes_each_take_one_ddpg_setting_and_the_prose_quotes_them():
+    """Idea 5's probes: the report preset on seed 0 with one of the ddpg preset's settings; appendix A's means."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+
+    ddpg, report = (dataclasses.asdict(c) for c in (A.DDPGConfig.for_arms(1, "ddpg"), A.DDPGConfig.report()))
+    differ = {k for k in report if report[k] != ddpg[k]}
+    # four settings: the schedule, raw observations, constant noise (two fields), no warmup
+    assert differ == {"learn_every", "learn_updates", "normalize_obs", "ou_sigma_decay", "ou_sigma_min", "warmup"}
+    (_, (obs_key,)), (_, (schedule_key,)), (_, ddpg_keys) = report_tables.REPORT_PRESET_PROBES
+    for key, fields in ((schedule_key, {"learn_every", "learn_updates"}), (obs_key, {"normalize_obs"})):
+        entry = RESULTS[key]
+        assert entry["preset"] == "report" and not entry["stopped"] and entry["seed"] == 0, key
+        assert set(entry["overrides"]) == fields and all(entry["overrides"][k] == ddpg[k] for k in fields), key
+        assert entry["config"] == _as_recorded(A.DDPGConfig.report(seed=0, **entry["overrides"])), key
+    assert ddpg_keys[0] == "tuning/1arm_ddpg/seed0"
+
+    def at_100(key: str) -> str:
+        return f"{report_tables.trailing_means(RESULTS[key]['scores'])[99]:.2f}"
+
+    assert f"On seed 0 its schedule alone took the `report` preset from {at_100('sweep/1arm_report/seed0')} " \
+           f"to {at_100(schedule_key)} at episode 100, its normalised observations alone to {at_100(obs_key)}, " \
+           f"and all four (the `ddpg` preset) to {at_100(ddpg_keys[0])}" in REPORT_TEXT
+    assert RESULTS["tuning/1arm_ddpg/seed1"]["solved_episode"] is None  # "Seed 1 stalls under the ddpg preset too"
+
+
 def test_twenty_arm_figures_are_the_recorded_ones():
     """Section 5's twenty-arm prose: the sweep's median and worst, the seconds an episode, the probe's bests."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
