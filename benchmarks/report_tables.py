@@ -69,7 +69,7 @@ REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("s
 REPORT_PRESET_PROBES = [
     ("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0])),
     ("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0])),
-    ("the `ddpg` preset (all four)", run_keys("tuning", 1, "_ddpg", [0, 1])),
+    ("the `ddpg` preset (all four)", of_seeds(ABLATIONS[1][1], [0, 1])),
 ]
 
 

@@ -129,6 +129,7 @@ def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
     """
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
+    import sweep
 
     (near_name, near_keys), (ddpg_name, ddpg_keys) = report_tables.ABLATIONS
     assert "`relabel_achieved` 0" in near_name and "`ddpg` preset" in ddpg_name
@@ -141,15 +142,14 @@ def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
             assert entry["config"] == _as_recorded(A.DDPGConfig(seed=entry["seed"], **off)), key
     seeds = sorted(RESULTS[k]["seed"] for k in near_keys)
     assert sorted(RESULTS[k]["seed"] for k in ddpg_keys) == seeds, "the rows must be paired on the same seeds"
-    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.of_seeds(report_tables.FINAL_1ARM[1], seeds)}
+    default_keys = report_tables.of_seeds(report_tables.FINAL_1ARM[1], seeds)
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in default_keys}
     assert sorted(default) == seeds
-
-    def solved(entries: list[dict]) -> int:
-        return sum(e["solved_episode"] is not None for e in entries)
-
+    n_ddpg, n_near, n_default = (sweep.summarise(sweep.load_entries(RESULTS, keys))["solved"]
+                                 for keys in (ddpg_keys, near_keys, default_keys))
+    assert f"relabelling with goals drawn as at reset took {n_ddpg} of 5 seeds to {n_near}, " \
+           f"and goals near the hand took {n_near} to {n_default}" in REPORT_TEXT
     near, ddpg = [RESULTS[k] for k in near_keys], [RESULTS[k] for k in ddpg_keys]
-    assert f"relabelling with goals drawn as at reset took {solved(ddpg)} of 5 seeds to {solved(near)}, " \
-           f"and goals near the hand took {solved(near)} to {solved(default.values())}" in REPORT_TEXT
     worst_ddpg, worst_near = (min(runs, key=lambda e: e["best_mean100"]) for runs in (ddpg, near))
     assert worst_ddpg["solved_episode"] is None and worst_near["solved_episode"] is None
     assert worst_ddpg["best_mean100"] < 10, "the prose says this seed never learnt"
@@ -226,15 +226,17 @@ def test_report_preset_probes_each_take_one_ddpg_setting_and_the_prose_quotes_th
         assert entry["preset"] == "report" and not entry["stopped"] and entry["seed"] == 0, key
         assert set(entry["overrides"]) == fields and all(entry["overrides"][k] == ddpg[k] for k in fields), key
         assert entry["config"] == _as_recorded(A.DDPGConfig.report(seed=0, **entry["overrides"])), key
-    assert ddpg_keys[0] == "tuning/1arm_ddpg/seed0"
+    report_seed0 = report_tables.REPORT_PRESET[1][0]
+    ddpg_seed0, ddpg_seed1 = ddpg_keys
+    assert RESULTS[report_seed0]["seed"] == RESULTS[ddpg_seed0]["seed"] == 0 and RESULTS[ddpg_seed1]["seed"] == 1
 
     def at_100(key: str) -> str:
         return f"{report_tables.trailing_means(RESULTS[key]['scores'])[99]:.2f}"
 
-    assert f"On seed 0 its schedule alone took the `report` preset from {at_100('sweep/1arm_report/seed0')} " \
+    assert f"On seed 0 its schedule alone took the `report` preset from {at_100(report_seed0)} " \
            f"to {at_100(schedule_key)} at episode 100, its normalised observations alone to {at_100(obs_key)}, " \
-           f"and all four (the `ddpg` preset) to {at_100(ddpg_keys[0])}" in REPORT_TEXT
-    assert RESULTS["tuning/1arm_ddpg/seed1"]["solved_episode"] is None  # "Seed 1 stalls under the ddpg preset too"
+           f"and all four (the `ddpg` preset) to {at_100(ddpg_seed0)}" in REPORT_TEXT
+    assert RESULTS[ddpg_seed1]["solved_episode"] is None  # "Seed 1 stalls under the ddpg preset too"
 
 
 def test_twenty_arm_figures_are_the_recorded_ones():
@@ -256,12 +258,13 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     assert all(e["config"]["lr_critic"] == 1e-3 and not e["config"]["twin_critics"] for e in probe)
     assert f"best trailing means {probe[0]['best_mean100']:.2f} and {probe[1]['best_mean100']:.2f}" in REPORT_TEXT
     probes = dict(report_tables.PROBES)
-    one_arm = [RESULTS[k] for k in probes["one arm with TD3's tricks (twenty arms' default)"]]
+    td3_keys = probes["one arm with TD3's tricks (twenty arms' default)"]
+    one_arm = [RESULTS[k] for k in td3_keys]
     default = {RESULTS[k]["seed"]: RESULTS[k] for k in probes["default, one arm, the same seeds"]}
     assert all(e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **A.MANY_ARMS_TD3)) for e in one_arm)
     assert sorted(default) == sorted(e["seed"] for e in one_arm) == report_tables.TD3_1ARM_SEEDS
     assert all(e["solved_episode"] is not None for e in default.values())
-    solved = sum(e["solved_episode"] is not None for e in one_arm)
+    solved = sweep.summarise(sweep.load_entries(RESULTS, td3_keys))["solved"]
     worst = min(one_arm, key=lambda e: e["best_mean100"])
     assert f"TD3's tricks solved {solved} of {len(one_arm)} seeds (0-4 and 9; the default all {len(default)}): " \
            f"seed {worst['seed']} never learnt (best trailing mean {worst['best_mean100']:.2f}, against " \
