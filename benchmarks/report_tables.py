@@ -57,6 +57,8 @@ TD3_1ARM_SEEDS = [0, 1, 2, 3, 4, 9]  # one arm's two slowest seeds (1, 9) first,
 PROBES = [
     ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
+    ("one arm, networks 128/64, batch 64, 10 updates every 10 steps",
+     run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4])),
     ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)),
     ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1], TD3_1ARM_SEEDS)),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
@@ -69,6 +71,8 @@ REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("s
 REPORT_PRESET_PROBES = [
     ("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0])),
     ("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0])),
+    ("`report` with decaying noise", run_keys("tuning", 1, "_report_sigma_decay", [0])),
+    ("`report` with a warmup of 1000", run_keys("tuning", 1, "_report_warmup1000", [0])),
     ("the `ddpg` preset (all four)", of_seeds(ABLATIONS[1][1], [0, 1])),
 ]
 
@@ -172,6 +176,19 @@ def speed_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def budget_table(data: dict) -> str:
+    """bench_budget.py's records: a training episode's seconds per configuration, and the episodes a target affords."""
+    lines = ["| `results.json` key | configuration | updates an episode | seconds an episode | vs the default "
+             "| episodes in the target's minutes |", "|---|---|---|---|---|---|"]
+    for key in sorted((k for k in data if k.startswith("budget/")), key=lambda k: data[k]["arms"]):
+        e = data[key]
+        for row in e["rows"]:
+            lines.append(f"| `{key}` | {row['variant']} | {row['updates_an_episode']:,} "
+                         f"| {row['seconds']:.2f} | {row['ratio']:.2f}x "
+                         f"| {row['affordable_episodes']} in {e['target_minutes']:g} |")
+    return "\n".join(lines)
+
+
 def archive_table(data: dict) -> str:
     """Runs of earlier sessions written by code (not typed in): what differed from today's ``ddpg`` preset, outcome."""
     sys.path.insert(0, ROOT)
@@ -234,6 +251,7 @@ def tables(data: dict) -> dict[str, str]:
         "harness": harness_table(data),
         "sb3": sb3_table(data),
         "speed": speed_table(data),
+        "budget": budget_table(data),
         "archive": archive_table(data),
     }
 

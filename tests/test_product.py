@@ -198,6 +198,62 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
            f"{minutes:.1f} minutes of matrix products alone" in REPORT_TEXT
 
 
+def _multiply_adds(cfg: A.DDPGConfig) -> int:
+    """Multiply-adds of one forward pass of the actor and the critic over a batch (an update's GEMMs scale with it)."""
+    (a1, a2), (c1, c2), s, a = cfg.actor_units, cfg.critic_units, 33, 4
+    return cfg.batch_size * (s * a1 + a1 * a2 + a2 * a + s * c1 + (c1 + a) * c2 + c2)
+
+
+def test_budget_records_timed_todays_variants_and_the_report_quotes_them():
+    """bench_budget's records: today's default and its VARIANTS, the updates it counted; the Report's figures."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import bench_budget
+    import report_tables
+    import sweep
+
+    budget = {}
+    for arms in (1, 20):
+        entry = RESULTS[f"budget/{arms}arm"]
+        assert entry["default_config"] == _as_recorded(A.DDPGConfig.for_arms(arms, seed=0))
+        assert entry["target_minutes"] == bench_budget.TARGET_MINUTES[arms] and entry["threads"] == 1
+        rows = budget[arms] = {r["variant"]: r for r in entry["rows"]}
+        assert list(rows) == list(bench_budget.VARIANTS)
+        for name, row in rows.items():
+            cfg = A.DDPGConfig.for_arms(arms, **bench_budget.VARIANTS[name])
+            assert row["overrides"] == json.loads(json.dumps(bench_budget.VARIANTS[name])), name
+            learns = not name.startswith("no learning")
+            assert row["updates_an_episode"] == (_updates_an_episode(cfg) if learns else 0), name
+            assert row["seconds"] == min(row["seconds_all"]) and len(row["seconds_all"]) == entry["rounds"]
+            # from the unrounded seconds: within what rounding to 0.01 s allows
+            fewest, most = (bench_budget.affordable(row["seconds"] + d, entry["target_minutes"]) for d in (5e-3, -5e-3))
+            assert fewest <= row["affordable_episodes"] <= most, name
+    one, twenty = budget[1], budget[20]
+    rounds = {RESULTS[f"budget/{arms}arm"]["rounds"] for arms in (1, 20)}
+    assert f"alone, one torch thread, the fastest of {rounds.pop()} episodes" in REPORT_TEXT and not rounds
+    tiny, cheap = one["networks 64/64, batch 32"], one["networks 128/64, batch 64, 10 updates every 10 steps"]
+    median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
+    assert tiny["affordable_episodes"] < median  # "no implementation of this schedule meets 8 minutes here"
+    assert f"at networks of 64/64 and batches of 32 an episode still costs {tiny['seconds']:.2f} s, " \
+           f"{tiny['affordable_episodes']} episodes in 8 minutes (`budget/1arm`)" in REPORT_TEXT
+    ratio = _multiply_adds(A.DDPGConfig()) / _multiply_adds(A.DDPGConfig(**bench_budget.VARIANTS[tiny["variant"]]))
+    assert f"do {ratio:.0f} times fewer multiply-adds than the default, and an episode takes " \
+           f"{tiny['seconds'] / one['the default']['seconds']:.2f}x its time" in REPORT_TEXT
+    median_20 = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_20ARM[1]))["median_episodes"]
+    idle = twenty["no learning (env, acting, storing)"]
+    assert f"Twenty arms' 3 minutes afford {twenty[tiny['variant']]['affordable_episodes']} episodes even then, " \
+           f"against a median of {median_20:.0f}, and {idle['affordable_episodes']} with no learning at all" \
+           in REPORT_TEXT
+    # The cheapest variant that might learn, run as a probe: the benchmarked settings, its two seeds unsolved.
+    (probe_keys,) = [keys for name, keys in report_tables.PROBES if "128/64" in name]
+    probes = sweep.load_entries(RESULTS, probe_keys)
+    overrides = json.loads(json.dumps(bench_budget.VARIANTS[cheap["variant"]]))
+    assert all(e["overrides"] == overrides and not e["stopped"] and e["solved_episode"] is None for e in probes)
+    bests = " and ".join(f"{e['best_mean100']:.2f}" for e in sorted(probes, key=lambda e: e["seed"]))
+    assert f"10 updates every 10 steps, {cheap['seconds']:.2f} s an episode alone ({cheap['affordable_episodes']} " \
+           f"episodes in 8 minutes), left the two hardest seeds unsolved in 200 episodes (best trailing means " \
+           f"{bests};" in REPORT_TEXT
+
+
 def test_report_preset_figures_are_the_recorded_ones():
     """Section 5 and appendix A on the report preset: the full 300-episode budget, its bests, its minutes."""
     runs = [RESULTS[f"sweep/1arm_report/seed{seed}"] for seed in (0, 1)]
@@ -220,8 +276,10 @@ def test_report_preset_probes_each_take_one_ddpg_setting_and_the_prose_quotes_th
     differ = {k for k in report if report[k] != ddpg[k]}
     # four settings: the schedule, raw observations, constant noise (two fields), no warmup
     assert differ == {"learn_every", "learn_updates", "normalize_obs", "ou_sigma_decay", "ou_sigma_min", "warmup"}
-    (_, (obs_key,)), (_, (schedule_key,)), (_, ddpg_keys) = report_tables.REPORT_PRESET_PROBES
-    for key, fields in ((schedule_key, {"learn_every", "learn_updates"}), (obs_key, {"normalize_obs"})):
+    (_, (obs_key,)), (_, (schedule_key,)), (_, (noise_key,)), (_, (warmup_key,)), (_, ddpg_keys) = \
+        report_tables.REPORT_PRESET_PROBES
+    for key, fields in ((schedule_key, {"learn_every", "learn_updates"}), (obs_key, {"normalize_obs"}),
+                        (noise_key, {"ou_sigma_decay", "ou_sigma_min"}), (warmup_key, {"warmup"})):
         entry = RESULTS[key]
         assert entry["preset"] == "report" and not entry["stopped"] and entry["seed"] == 0, key
         assert set(entry["overrides"]) == fields and all(entry["overrides"][k] == ddpg[k] for k in fields), key
@@ -235,7 +293,12 @@ def test_report_preset_probes_each_take_one_ddpg_setting_and_the_prose_quotes_th
 
     assert f"On seed 0 its schedule alone took the `report` preset from {at_100(report_seed0)} " \
            f"to {at_100(schedule_key)} at episode 100, its normalised observations alone to {at_100(obs_key)}, " \
-           f"and all four (the `ddpg` preset) to {at_100(ddpg_seed0)}" in REPORT_TEXT
+           f"its decaying noise alone to {at_100(noise_key)}, its warmup alone to {at_100(warmup_key)}, " \
+           f"and all four (the `ddpg` preset) to {at_100(ddpg_seed0)}: none of the four explains" in REPORT_TEXT
+    # "none of the four explains the stall alone": each probe ends below the ddpg preset, unsolved
+    ddpg_at_100 = report_tables.trailing_means(RESULTS[ddpg_seed0]["scores"])[99]
+    for key in (schedule_key, obs_key, noise_key, warmup_key):
+        assert RESULTS[key]["solved_episode"] is None and float(at_100(key)) < ddpg_at_100 / 2, key
     assert RESULTS[ddpg_seed1]["solved_episode"] is None  # "Seed 1 stalls under the ddpg preset too"
 
 
@@ -269,6 +332,19 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     assert f"TD3's tricks solved {solved} of {len(one_arm)} seeds (0-4 and 9; the default all {len(default)}): " \
            f"seed {worst['seed']} never learnt (best trailing mean {worst['best_mean100']:.2f}, against " \
            f"{default[worst['seed']]['solved_episode']} by default)" in REPORT_TEXT
+
+
+def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
+    """Appendix A: seeds 0 and 5 of twenty arms without TD3's tricks, by their 10-episode means."""
+    import numpy as np
+
+    means = {seed: np.asarray(RESULTS[f"tuning/20arm_learn10x15/seed{seed}"]["scores"]).reshape(-1, 10).mean(axis=1)
+             for seed in (0, 5)}
+    late = means[0][6:]  # episodes 61 on
+    assert RESULTS["tuning/20arm_learn10x15/seed0"]["solved_episode"] is None
+    assert f"its 10-episode means stayed between {late.min():.1f} and {late.max():.1f} from episode 61 on; " \
+           f"seed 5 reached {means[5][-1]:.1f} in episodes 141-150" in REPORT_TEXT
+    assert len(means[5]) == 15
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():

@@ -114,3 +114,16 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
     rows = table.splitlines()[2:]
     assert rows[0] == "| x: `a/seed0` | 1.00 | 1.80 | - | stopped by hand at 120 of 300 |"
     assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
+
+
+def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
+    import bench_budget
+
+    assert bench_budget.affordable(3.75, 8.0) == 128 and bench_budget.affordable(3.76, 8.0) == 127
+    with pytest.raises(ValueError, match="seconds an episode must be > 0"):
+        bench_budget.affordable(0.0, 8.0)
+    default = A.DDPGConfig.for_arms(1)
+    assert bench_budget.VARIANTS["the default"] == {}
+    for name, fields in bench_budget.VARIANTS.items():
+        cfg = A.DDPGConfig.for_arms(1, **fields)  # a misspelt field or a bad value raises here
+        assert (cfg == default) == (name == "the default"), name
