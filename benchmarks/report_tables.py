@@ -40,6 +40,8 @@ def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
 # (tuning/1arm_relabel0.8_achieved0.5); the code's numbers are the same (its first episodes repeat exactly).
 FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
               + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
+# Two more seeds of the one-arm default, run after it was fixed and its ten seeds had solved (a check, not tuning).
+FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("sweep", 1, "", [10, 11]))
 # Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
 # settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
 FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
@@ -238,8 +240,8 @@ def tables(data: dict) -> dict[str, str]:
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
-        "headline": sweep_table(data, [FINAL_1ARM, FINAL_20ARM]),
-        "seeds_1arm": per_seed_table(data, FINAL_1ARM),
+        "headline": sweep_table(data, [FINAL_1ARM, FURTHER_1ARM, FINAL_20ARM]),
+        "seeds_1arm": per_seed_table(data, (FINAL_1ARM[0], FINAL_1ARM[1] + FURTHER_1ARM[1])),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
         "ablation": sweep_table(data, [("default, one arm", of_seeds(FINAL_1ARM[1], range(5))),
                                        *ABLATIONS,  # the same five seeds in every one-arm row

@@ -89,6 +89,17 @@ def test_headline_states_the_sweep_summary():
     keys = [k for k in report_tables.FINAL_20ARM[1] if report_tables._has(RESULTS, k)]
     s20 = sweep.summarise(sweep.load_entries(RESULTS, keys))
     assert f"solved {s20['solved']} of {s20['runs']} seeds within {s20['budget']} episodes" in headline
+    # The seeds run after the ten, each by its outcome: an unsolved one is named with its best trailing mean.
+    further = sorted(sweep.load_entries(RESULTS, report_tables.FURTHER_1ARM[1]), key=lambda e: -e["seed"])
+    assert [e["seed"] for e in further] == [11, 10]
+    outcomes = [f"seed {e['seed']} solved at {e['solved_episode']}" if e["solved_episode"] is not None
+                else f"**seed {e['seed']} stalled** (best trailing mean {e['best_mean100']:.2f})" for e in further]
+    assert f"two seeds run after: {', '.join(outcomes)}" in headline
+    # "How it compares": the median against the original report's 264 and the best public one-arm run's 197.
+    assert f"Our one-arm median of {s['median_episodes']:.0f} episodes over {s['runs']} seeds is " \
+           f"{1 - s['median_episodes'] / 264:.0%} below the original report's 264" in REPORT_TEXT
+    assert s["worst_episodes"] < 197 and f"each of the {s['runs']} solved before the best public one-arm " \
+           "result (197)" in REPORT_TEXT
 
 
 def _as_recorded(cfg: A.DDPGConfig) -> dict:
@@ -345,6 +356,16 @@ def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
     assert f"its 10-episode means stayed between {late.min():.1f} and {late.max():.1f} from episode 61 on; " \
            f"seed 5 reached {means[5][-1]:.1f} in episodes 141-150" in REPORT_TEXT
     assert len(means[5]) == 15
+
+
+def test_idea_two_quotes_seed_ten_plateau():
+    """Section 7's idea 2: the unsolved further seed's 10-episode means over its last 70 episodes."""
+    import numpy as np
+
+    entry = RESULTS["sweep/1arm/seed10"]
+    means = np.asarray(entry["scores"]).reshape(-1, 10).mean(axis=1)[13:]  # episodes 131-200
+    assert entry["solved_episode"] is None and entry["episodes_run"] == 200
+    assert f"10-episode means of {means.min():.1f} to {means.max():.1f} from episode 131 to 200" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
