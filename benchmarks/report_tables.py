@@ -41,7 +41,7 @@ def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
 FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
               + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
 # Two more seeds of the one-arm default, run after it was fixed and its ten seeds had solved (a check, not tuning).
-FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("sweep", 1, "", [10, 11]))
+FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("sweep", 1, "", [10, 11, 12, 13]))
 # Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
 # settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
 FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))

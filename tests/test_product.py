@@ -89,12 +89,13 @@ def test_headline_states_the_sweep_summary():
     keys = [k for k in report_tables.FINAL_20ARM[1] if report_tables._has(RESULTS, k)]
     s20 = sweep.summarise(sweep.load_entries(RESULTS, keys))
     assert f"solved {s20['solved']} of {s20['runs']} seeds within {s20['budget']} episodes" in headline
-    # The seeds run after the ten, each by its outcome: an unsolved one is named with its best trailing mean.
-    further = sorted(sweep.load_entries(RESULTS, report_tables.FURTHER_1ARM[1]), key=lambda e: -e["seed"])
-    assert [e["seed"] for e in further] == [11, 10]
-    outcomes = [f"seed {e['seed']} solved at {e['solved_episode']}" if e["solved_episode"] is not None
-                else f"**seed {e['seed']} stalled** (best trailing mean {e['best_mean100']:.2f})" for e in further]
-    assert f"two seeds run after: {', '.join(outcomes)}" in headline
+    # The seeds run after the ten: how many solved, and each unsolved one named with its best trailing mean.
+    further = sweep.load_entries(RESULTS, report_tables.FURTHER_1ARM[1])
+    assert sorted(e["seed"] for e in further) == [10, 11, 12, 13]
+    sf = sweep.summarise(further)
+    unsolved = sorted((e for e in further if e["solved_episode"] is None), key=lambda e: e["seed"])
+    assert f"of {sf['runs']} seeds run after, {sf['solved']} solved" + "".join(
+        f", **seed {e['seed']} stalled** (best trailing mean {e['best_mean100']:.2f})" for e in unsolved) in headline
     # "How it compares": the median against the original report's 264 and the best public one-arm run's 197.
     assert f"Our one-arm median of {s['median_episodes']:.0f} episodes over {s['runs']} seeds is " \
            f"{1 - s['median_episodes'] / 264:.0%} below the original report's 264" in REPORT_TEXT
