@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import agent as A
@@ -346,12 +347,15 @@ def test_twenty_arm_figures_are_the_recorded_ones():
            f"{default[worst['seed']]['solved_episode']} by default)" in REPORT_TEXT
 
 
+def _ten_episode_means(key: str) -> np.ndarray:
+    """A recorded run's scores averaged over consecutive blocks of 10 episodes."""
+    return np.asarray(RESULTS[key]["scores"]).reshape(-1, 10).mean(axis=1)
+
+
 def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
     """Appendix A: seeds 0 and 5 of twenty arms without TD3's tricks, by their 10-episode means."""
-    import numpy as np
 
-    means = {seed: np.asarray(RESULTS[f"tuning/20arm_learn10x15/seed{seed}"]["scores"]).reshape(-1, 10).mean(axis=1)
-             for seed in (0, 5)}
+    means = {seed: _ten_episode_means(f"tuning/20arm_learn10x15/seed{seed}") for seed in (0, 5)}
     late = means[0][6:]  # episodes 61 on
     assert RESULTS["tuning/20arm_learn10x15/seed0"]["solved_episode"] is None
     assert f"its 10-episode means stayed between {late.min():.1f} and {late.max():.1f} from episode 61 on; " \
@@ -361,10 +365,9 @@ def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
 
 def test_idea_two_quotes_seed_ten_plateau():
     """Section 7's idea 2: the unsolved further seed's 10-episode means over its last 70 episodes."""
-    import numpy as np
 
     entry = RESULTS["sweep/1arm/seed10"]
-    means = np.asarray(entry["scores"]).reshape(-1, 10).mean(axis=1)[13:]  # episodes 131-200
+    means = _ten_episode_means("sweep/1arm/seed10")[13:]  # episodes 131-200
     assert entry["solved_episode"] is None and entry["episodes_run"] == 200
     assert f"10-episode means of {means.min():.1f} to {means.max():.1f} from episode 131 to 200" in REPORT_TEXT
 
