@@ -354,7 +354,6 @@ def _ten_episode_means(key: str) -> np.ndarray:
 
 def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
     """Appendix A: seeds 0 and 5 of twenty arms without TD3's tricks, by their 10-episode means."""
-
     means = {seed: _ten_episode_means(f"tuning/20arm_learn10x15/seed{seed}") for seed in (0, 5)}
     late = means[0][6:]  # episodes 61 on
     assert RESULTS["tuning/20arm_learn10x15/seed0"]["solved_episode"] is None
@@ -365,7 +364,6 @@ def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
 
 def test_idea_two_quotes_seed_ten_plateau():
     """Section 7's idea 2: the unsolved further seed's 10-episode means over its last 70 episodes."""
-
     entry = RESULTS["sweep/1arm/seed10"]
     means = _ten_episode_means("sweep/1arm/seed10")[13:]  # episodes 131-200
     assert entry["solved_episode"] is None and entry["episodes_run"] == 200
