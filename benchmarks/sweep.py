@@ -105,6 +105,15 @@ def run_keys(prefix: str, arms: int, label: str, seeds: list[int]) -> list[str]:
     return [f"{prefix}/{arms}arm{label}/seed{seed}" for seed in seeds]
 
 
+def harness_key(name: str, jobs: int, seeds: list[int]) -> str:
+    """The results key of a sweep's throughput record: its configuration, ``jobs`` and seeds.
+
+    The seeds are part of the key so that a second sweep of the same configuration on
+    other seeds adds a record instead of overwriting the first one's.
+    """
+    return f"harness/{name}/jobs{jobs}/seeds{'-'.join(map(str, sorted(seeds)))}"
+
+
 ARCHIVE = "archive/runs/"
 
 
@@ -229,7 +238,7 @@ def main() -> None:
         sys.path.insert(0, ROOT)
         import results  # here, not at the top: it imports torch, which summaries and tests do not need
 
-        results.save_result(args.results, f"harness/{name}/jobs{args.jobs}",
+        results.save_result(args.results, harness_key(name, args.jobs, args.seeds),
                             {**rate, "seeds": sorted(args.seeds), "arms": args.arms,
                              **results.provenance(" ".join(["python benchmarks/sweep.py", *sys.argv[1:]]))})
     path = args.plot or os.path.join(ROOT, "runs", f"sweep_{args.arms}arm{args.label}.png")

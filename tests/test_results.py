@@ -104,6 +104,13 @@ def test_sweep_throughput_counts_its_runs_per_hour_of_wall_time():
         sweep.throughput(entries, elapsed=0.0, jobs=2)
 
 
+def test_sweeps_of_one_configuration_on_other_seeds_get_their_own_harness_keys():
+    first = sweep.harness_key("sweep/1arm", 2, [11, 10])
+    assert first == "harness/sweep/1arm/jobs2/seeds10-11"
+    assert sweep.harness_key("sweep/1arm", 2, [12, 13]) != first
+    assert sweep.harness_key("sweep/1arm", 1, [10, 11]) != first
+
+
 def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_blank():
     import report_tables
 
