@@ -67,6 +67,14 @@ PROBES = [
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
 ]
+# Twin critics alone on one arm (TD3's smaller target; no smoothing, no delay): seed 10, where the default
+# stalled, and seed 2, where TD3's three tricks never learnt, first; then the default's slowest seeds.
+TWIN_1ARM_SEEDS = [10, 2, 1, 9]
+TWIN_1ARM = ("one arm with twin critics alone", run_keys("tuning", 1, "_twin", TWIN_1ARM_SEEDS))
+TWIN_DEFAULT = ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1] + FURTHER_1ARM[1], TWIN_1ARM_SEEDS))
+# Per seed, short names: twin critics alone, the default, and TD3's three tricks where they ran on that seed.
+TWIN_COLUMNS = [("twin critics alone", TWIN_1ARM[1]), ("default", TWIN_DEFAULT[1]),
+                ("TD3's three tricks", of_seeds(PROBES[2][1], TWIN_1ARM_SEEDS))]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 # Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
 # constant noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
@@ -134,6 +142,24 @@ def harness_table(data: dict) -> str:
         lines.append(f"| `{key}` | {e['jobs']} | {', '.join(map(str, e['seeds']))} | {e['episodes']} "
                      f"| {e['elapsed_hours']:.3f} | {e['episodes_per_hour']:.0f} | {e['seed_hours_per_hour']:.2f} "
                      f"| {ratio} |")
+    return "\n".join(lines)
+
+
+def paired_table(data: dict, columns: list[tuple[str, list[str]]]) -> str:
+    """One row per seed of the first column's runs, one column per configuration: its solving episode or best mean."""
+    runs = [{e["seed"]: e for e in load_entries(data, [k for k in keys if _has(data, k)])} for _, keys in columns]
+    lines = ["| seed | " + " | ".join(name for name, _ in columns) + " |", "|---" * (len(columns) + 1) + "|"]
+    for seed in sorted(runs[0]):
+        cells = []
+        for by_seed in runs:
+            e = by_seed.get(seed)
+            if e is None:
+                cells.append("-")
+            elif e["solved_episode"] is not None:
+                cells.append(f"solved at {e['solved_episode']}")
+            else:
+                cells.append(f"not in {e['episodes_run']} (best trailing mean {e['best_mean100']:.2f})")
+        lines.append(f"| {seed} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -250,6 +276,8 @@ def tables(data: dict) -> dict[str, str]:
         "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES, ("default", FINAL_1ARM[1][:2])],
                                      at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
+        "twin": sweep_table(data, [TWIN_1ARM, TWIN_DEFAULT]),
+        "twin_seeds": paired_table(data, TWIN_COLUMNS),
         "harness": harness_table(data),
         "sb3": sb3_table(data),
         "speed": speed_table(data),

@@ -362,12 +362,32 @@ def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
     assert len(means[5]) == 15
 
 
-def test_idea_two_quotes_seed_ten_plateau():
-    """Section 7's idea 2: the unsolved further seed's 10-episode means over its last 70 episodes."""
-    entry = RESULTS["sweep/1arm/seed10"]
-    means = _ten_episode_means("sweep/1arm/seed10")[13:]  # episodes 131-200
-    assert entry["solved_episode"] is None and entry["episodes_run"] == 200
-    assert f"10-episode means of {means.min():.1f} to {means.max():.1f} from episode 131 to 200" in REPORT_TEXT
+def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quotes_it():
+    """Appendix A's twin-critic probe: its runs' config, seed 10's plateau by default, the counts and the costs."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import report_tables
+    import sweep
+
+    twin = [RESULTS[k] for k in report_tables.TWIN_1ARM[1] if k in RESULTS]
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.TWIN_DEFAULT[1]}
+    assert sorted(e["seed"] for e in twin) == sorted(default), "the probe and the default must pair seed by seed"
+    for e in twin:
+        assert not e["stopped"] and e["preset"] == "default" and e["budget"] == 200, e["seed"]
+        assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], twin_critics=True)), e["seed"]
+    plateau = _ten_episode_means("sweep/1arm/seed10")[13:]  # episodes 131-200
+    assert default[10]["solved_episode"] is None and default[10]["episodes_run"] == 200
+    assert f"(`sweep/1arm/seed10`: 10-episode means of {plateau.min():.1f} to {plateau.max():.1f} from " \
+           "episode 131 to 200)" in REPORT_TEXT
+    by_seed = {e["seed"]: e for e in twin}
+    s = sweep.summarise(sweep.load_entries(RESULTS, [k for k in report_tables.TWIN_1ARM[1] if k in RESULTS]))
+    assert f"Twin critics alone solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
+           f"{by_seed[10]['solved_episode']} episodes" in REPORT_TEXT
+    both = [seed for seed, e in default.items() if e["solved_episode"] is not None]
+    assert all(by_seed[seed]["solved_episode"] < default[seed]["solved_episode"] for seed in both), \
+        "the prose says twin critics solved each of these seeds in fewer episodes"
+    assert "each seed the default also solved in fewer episodes" in REPORT_TEXT
+    assert f"({_seconds_an_episode(twin):.2f} s against {_seconds_an_episode(list(default.values())):.2f} " \
+           "with two seeds side by side)" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():

@@ -123,6 +123,21 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
     assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
 
 
+def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration_did_not_run():
+    import report_tables
+
+    data = {"a/seed10": dict(run(10, 110), episodes_run=110, best_mean100=30.1),
+            "a/seed2": dict(run(2, 120), episodes_run=120, best_mean100=30.0),
+            "b/seed10": dict(run(10, None), episodes_run=200, best_mean100=15.52),
+            "b/seed2": dict(run(2, 121), episodes_run=121, best_mean100=30.0)}
+    table = report_tables.paired_table(data, [("A", ["a/seed10", "a/seed2"]), ("B", ["b/seed2", "b/seed10"]),
+                                              ("C", ["c/seed2"])])
+    assert table.splitlines() == [
+        "| seed | A | B | C |", "|---|---|---|---|",
+        "| 2 | solved at 120 | solved at 121 | - |",
+        "| 10 | solved at 110 | not in 200 (best trailing mean 15.52) | - |"]
+
+
 def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
     import bench_budget
 
