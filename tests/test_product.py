@@ -382,12 +382,16 @@ def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quote
     s = sweep.summarise(sweep.load_entries(RESULTS, [k for k in report_tables.TWIN_1ARM[1] if k in RESULTS]))
     assert f"Twin critics alone solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
            f"{by_seed[10]['solved_episode']} episodes" in REPORT_TEXT
-    both = [seed for seed, e in default.items() if e["solved_episode"] is not None]
-    assert all(by_seed[seed]["solved_episode"] < default[seed]["solved_episode"] for seed in both), \
-        "the prose says twin critics solved each of these seeds in fewer episodes"
-    assert "each seed the default also solved in fewer episodes" in REPORT_TEXT
+    both = sorted(seed for seed, e in default.items() if e["solved_episode"] is not None)
+    assert all(by_seed[seed]["solved_episode"] is not None for seed in both)
+    slower = [seed for seed in both if by_seed[seed]["solved_episode"] > default[seed]["solved_episode"]]
+    faster = [seed for seed in both if by_seed[seed]["solved_episode"] < default[seed]["solved_episode"]]
+    assert f"of the {len(both)} seeds the default also solved, they took fewer episodes on {len(faster)} and " \
+           f"more on {len(slower)} (seeds {' and '.join(map(str, slower))})" in REPORT_TEXT
     assert f"({_seconds_an_episode(twin):.2f} s against {_seconds_an_episode(list(default.values())):.2f} " \
            "with two seeds side by side)" in REPORT_TEXT
+    d = sweep.summarise(sweep.load_entries(RESULTS, report_tables.TWIN_DEFAULT[1]))
+    assert f"the median run took {s['median_minutes']:.1f} minutes against {d['median_minutes']:.1f}" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
