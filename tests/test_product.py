@@ -387,7 +387,7 @@ def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quote
     slower = [seed for seed in both if by_seed[seed]["solved_episode"] > default[seed]["solved_episode"]]
     faster = [seed for seed in both if by_seed[seed]["solved_episode"] < default[seed]["solved_episode"]]
     assert f"of the {len(both)} seeds the default also solved, they took fewer episodes on {len(faster)} and " \
-           f"more on {len(slower)} (seeds {' and '.join(map(str, slower))})" in REPORT_TEXT
+           f"more on {len(slower)} (seeds {', '.join(map(str, slower))})" in REPORT_TEXT
     assert f"({_seconds_an_episode(twin):.2f} s against {_seconds_an_episode(list(default.values())):.2f} " \
            "with two seeds side by side)" in REPORT_TEXT
     d = sweep.summarise(sweep.load_entries(RESULTS, report_tables.TWIN_DEFAULT[1]))
