@@ -69,7 +69,7 @@ PROBES = [
 ]
 # Twin critics alone on one arm (TD3's smaller target; no smoothing, no delay): seed 10, where the default
 # stalled, and seed 2, where TD3's three tricks never learnt, first; then the default's slowest seeds, then the rest.
-TWIN_1ARM_SEEDS = [10, 2, 1, 9, 0, 3, 4, 5]
+TWIN_1ARM_SEEDS = [10, 2, 1, 9, 0, 3, 4, 5, 6, 7]
 TWIN_1ARM = ("one arm with twin critics alone", run_keys("tuning", 1, "_twin", TWIN_1ARM_SEEDS))
 TWIN_DEFAULT = ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1] + FURTHER_1ARM[1], TWIN_1ARM_SEEDS))
 # Per seed, short names: twin critics alone, the default, and TD3's three tricks where they ran on that seed.

@@ -382,6 +382,8 @@ def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quote
     s = sweep.summarise(sweep.load_entries(RESULTS, [k for k in report_tables.TWIN_1ARM[1] if k in RESULTS]))
     assert f"Twin critics alone solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
            f"{by_seed[10]['solved_episode']} episodes" in REPORT_TEXT
+    assert f"**Twin critics as one arm's default**: alone they solved {s['solved']} of {s['runs']} seeds" \
+        in REPORT_TEXT
     both = sorted(seed for seed, e in default.items() if e["solved_episode"] is not None)
     assert all(by_seed[seed]["solved_episode"] is not None for seed in both)
     slower = [seed for seed in both if by_seed[seed]["solved_episode"] > default[seed]["solved_episode"]]
