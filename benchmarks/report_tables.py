@@ -54,6 +54,7 @@ ABLATIONS_20ARM = [
     ("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6)))),
 ]
 TD3_1ARM_SEEDS = [0, 1, 2, 3, 4, 9]  # one arm's two slowest seeds (1, 9) first, then 0-4 for five paired ones
+TD3_1ARM = run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)
 # Probes of other settings, hardest seeds first; a probe stopped once those failed
 # (the one-arm one: seeds 0 and 1 stopped at episode 27, flagged so) lists its full runs only.
 PROBES = [
@@ -61,7 +62,7 @@ PROBES = [
      run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
     ("one arm, networks 128/64, batch 64, 10 updates every 10 steps",
      run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4])),
-    ("one arm with TD3's tricks (twenty arms' default)", run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)),
+    ("one arm with TD3's tricks (twenty arms' default)", TD3_1ARM),
     ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1], TD3_1ARM_SEEDS)),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
@@ -74,7 +75,7 @@ TWIN_1ARM = ("one arm with twin critics alone", run_keys("tuning", 1, "_twin", T
 TWIN_DEFAULT = ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1] + FURTHER_1ARM[1], TWIN_1ARM_SEEDS))
 # Per seed, short names: twin critics alone, the default, and TD3's three tricks where they ran on that seed.
 TWIN_COLUMNS = [("twin critics alone", TWIN_1ARM[1]), ("default", TWIN_DEFAULT[1]),
-                ("TD3's three tricks", of_seeds(PROBES[2][1], TWIN_1ARM_SEEDS))]
+                ("TD3's three tricks", of_seeds(TD3_1ARM, TWIN_1ARM_SEEDS))]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 # Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
 # constant noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.

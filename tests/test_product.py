@@ -368,7 +368,7 @@ def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quote
     import report_tables
     import sweep
 
-    twin = [RESULTS[k] for k in report_tables.TWIN_1ARM[1]]  # every listed seed ran
+    twin = sweep.load_entries(RESULTS, report_tables.TWIN_1ARM[1])  # raises if a listed seed did not run
     default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.TWIN_DEFAULT[1]}
     assert sorted(e["seed"] for e in twin) == sorted(default), "the probe and the default must pair seed by seed"
     for e in twin:
@@ -379,7 +379,7 @@ def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quote
     assert f"(`sweep/1arm/seed10`: 10-episode means of {plateau.min():.1f} to {plateau.max():.1f} from " \
            "episode 131 to 200)" in REPORT_TEXT
     by_seed = {e["seed"]: e for e in twin}
-    s = sweep.summarise(sweep.load_entries(RESULTS, report_tables.TWIN_1ARM[1]))
+    s = sweep.summarise(twin)
     assert f"Twin critics alone solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
            f"{by_seed[10]['solved_episode']} episodes" in REPORT_TEXT
     assert f"**Twin critics as one arm's default**: alone they solved {s['solved']} of {s['runs']} seeds" \
