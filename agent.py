@@ -87,7 +87,7 @@ class DDPGConfig:
     """Share of each batch given fresh goals by the agent's ``relabel`` function (0: none, the paper's DDPG)."""
     relabel_achieved: float = 0.5
     """Share of the relabelled goals put near the hand, HER's achieved goals (0: all drawn as at reset)."""
-    twin_critics: bool = False
+    twin_critics: bool = True
     """TD3's clipped double Q: two critics, the target takes the smaller of their targets' values."""
     target_noise: float = 0.0
     """TD3's target policy smoothing: std of Gaussian noise on the target action (0: none)."""
@@ -141,10 +141,11 @@ class DDPGConfig:
         every 10 steps: twenty arms give each update more varied data, not
         fewer updates (an earlier default, 10 updates every 20 steps, made a
         third of the updates and solved 1 of 5 seeds). The default preset also
-        switches on TD3's three tricks for many arms (:data:`MANY_ARMS_TD3`):
-        without them, DDPG on twenty arms left some seeds stalled below 30
-        (Report.md, section 5 compares the two on the same seeds). What each
-        preset changes for many arms is in :data:`MANY_ARMS`.
+        switches on TD3's other two tricks for many arms (:data:`MANY_ARMS_TD3`;
+        twin critics are on for any number of arms): without the three, DDPG on
+        twenty arms left some seeds stalled below 30 (Report.md, section 5
+        compares the two on the same seeds). What each preset changes for many
+        arms is in :data:`MANY_ARMS`.
 
         Args:
             num_arms: Arms acting at once (1 for a single env).
@@ -173,7 +174,10 @@ class DDPGConfig:
 
 
 MANY_ARMS_TD3: dict[str, Any] = dict(twin_critics=True, target_noise=0.2, policy_delay=2)
-"""TD3's tricks at its paper's values (noise clip 0.5 is the field's default): on in the default for many arms."""
+"""TD3's three tricks at its paper's values (noise clip 0.5 is the field's default): on in the default for many arms.
+
+One arm's default has the first alone, twin critics: with all three, one arm's seed 2 never learnt (Report.md).
+"""
 _ADDITIONS_OFF: dict[str, Any] = dict(relabel_share=0.0, relabel_achieved=0.0, twin_critics=False,
                                       target_noise=0.0, policy_delay=1)
 PRESETS: dict[str, dict[str, Any]] = {
@@ -186,10 +190,11 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named configs, as fields that differ from the defaults:
 
 - ``"default"``: the defaults, which the notebook trains: DDPG with goal
-  relabelling on 80% of each batch, half of those goals near the hand; for
-  many arms, TD3's three tricks too (:meth:`DDPGConfig.for_arms`).
+  relabelling on 80% of each batch, half of those goals near the hand, and
+  TD3's twin critics; for many arms, TD3's other two tricks too
+  (:meth:`DDPGConfig.for_arms`).
 - ``"ddpg"``: the defaults with every addition to the paper's DDPG switched off
-  (goal relabelling and TD3's three tricks): this project's DDPG before them.
+  (goal relabelling and TD3's tricks): this project's DDPG before them.
 - ``"report"``: the original report's DDPG: 20 updates every 5 steps, constant
   OU sigma 0.1, batch 128, buffer 1e5, gamma 0.99, tau 1e-3, learning rates
   1e-4, critic gradient clipping at 1, raw observations, learning from the
