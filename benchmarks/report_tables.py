@@ -16,6 +16,7 @@ import json
 import os
 import re
 import sys
+from collections import Counter
 from collections.abc import Iterable
 
 import numpy as np
@@ -36,18 +37,28 @@ def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
 
 
 # The configurations the report compares: (row name, results keys of its runs).
-# Seeds 2 and 4 of the default ran first as a probe, with the same settings given by --set
-# (tuning/1arm_relabel0.8_achieved0.5); the code's numbers are the same (its first episodes repeat exactly).
-FINAL_1ARM = ("default, one arm", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
-              + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
-# Two more seeds of the one-arm default, run after it was fixed and its ten seeds had solved (a check, not tuning).
-FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("sweep", 1, "", [10, 11, 12, 13]))
+# One arm's default has twin critics since they solved every seed they ran as a probe (tuning/1arm_twin,
+# twin_critics=True given by --set, the code's default since): seeds 10, 2, 1, 9, 0, 3-7 on the AMD EPYC of
+# earlier sessions, in that order, then seed 8 and seeds 11-13 on an Intel Xeon.
+FINAL_1ARM = ("default, one arm", run_keys("tuning", 1, "_twin", list(range(10))))
+# More seeds of the one-arm default: 10, where the previous default stalled, then 11-13 (a check, not tuning).
+FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("tuning", 1, "_twin", [10, 11, 12, 13]))
+# The one-arm default before twin critics, on the AMD EPYC of earlier sessions. Its seeds 2 and 4 ran first as a
+# probe, with the same settings given by --set (tuning/1arm_relabel0.8_achieved0.5).
+PREVIOUS_1ARM = ("previous default, one arm (without twin critics)", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
+                 + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
+PREVIOUS_FURTHER_1ARM = run_keys("sweep", 1, "", [10, 11, 12, 13])
 # Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
 # settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
 FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
+DDPG_1ARM = run_keys("tuning", 1, "_ddpg", list(range(5)))  # one arm, every addition off (the `ddpg` preset)
+# One arm's default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
-    ("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_achieved0", list(range(5)))),
-    ("without relabelling (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5)))),
+    ("without twin critics (the previous default)", of_seeds(PREVIOUS_1ARM[1], range(5))),
+    ("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5)))),
+    ("without either", run_keys("tuning", 1, "_achieved0", list(range(5)))),
+    ("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5)))),
+    ("without any addition (the `ddpg` preset)", DDPG_1ARM),
 ]
 # The twenty-arm default without its TD3 tricks: the default of the session before, on the same six seeds.
 ABLATIONS_20ARM = [
@@ -63,19 +74,15 @@ PROBES = [
     ("one arm, networks 128/64, batch 64, 10 updates every 10 steps",
      run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4])),
     ("one arm with TD3's tricks (twenty arms' default)", TD3_1ARM),
-    ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1], TD3_1ARM_SEEDS)),
+    ("previous default, one arm, the same seeds", of_seeds(PREVIOUS_1ARM[1], TD3_1ARM_SEEDS)),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
 ]
-# Twin critics alone on one arm (TD3's smaller target; no smoothing, no delay): seed 10, where the default
-# stalled, and seed 2, where TD3's three tricks never learnt, first; then the default's slowest seeds, then the rest.
-TWIN_1ARM_SEEDS = [10, 2, 1, 9, 0, 3, 4, 5, 6, 7]
-TWIN_1ARM = ("one arm with twin critics alone", run_keys("tuning", 1, "_twin", TWIN_1ARM_SEEDS))
-TWIN_DEFAULT = ("default, one arm, the same seeds", of_seeds(FINAL_1ARM[1] + FURTHER_1ARM[1], TWIN_1ARM_SEEDS))
-# Per seed, short names: twin critics alone, the default, and TD3's three tricks where they ran on that seed.
-TWIN_COLUMNS = [("twin critics alone", TWIN_1ARM[1]), ("default", TWIN_DEFAULT[1]),
-                ("TD3's three tricks", of_seeds(TD3_1ARM, TWIN_1ARM_SEEDS))]
+# Today's one-arm default against the previous one (without twin critics), seed by seed.
+TWIN_1ARM = ("default, one arm (twin critics)", FINAL_1ARM[1] + FURTHER_1ARM[1])
+TWIN_DEFAULT = ("previous default, the same seeds", PREVIOUS_1ARM[1] + PREVIOUS_FURTHER_1ARM)
+TWIN_COLUMNS = [("default", TWIN_1ARM[1]), ("previous default", TWIN_DEFAULT[1]), ("TD3's three tricks", TD3_1ARM)]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 # Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
 # constant noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
@@ -84,7 +91,7 @@ REPORT_PRESET_PROBES = [
     ("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0])),
     ("`report` with decaying noise", run_keys("tuning", 1, "_report_sigma_decay", [0])),
     ("`report` with a warmup of 1000", run_keys("tuning", 1, "_report_warmup1000", [0])),
-    ("the `ddpg` preset (all four)", of_seeds(ABLATIONS[1][1], [0, 1])),
+    ("the `ddpg` preset (all four)", of_seeds(DDPG_1ARM, [0, 1])),
 ]
 
 
@@ -94,20 +101,36 @@ def _seeds_text(entries: list[dict]) -> str:
     return f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 2 else ", ".join(map(str, seeds))
 
 
+def cpu_name(machine: str) -> str:
+    """The CPU of a results entry's ``machine`` line, short: "AMD EPYC", "Intel Xeon"."""
+    cpu = machine.split(",")[0]
+    for mark in ("(R)", "(TM)", " Processor"):
+        cpu = cpu.replace(mark, "")
+    return " ".join(cpu.split())
+
+
+def machines_text(entries: list[dict]) -> str:
+    """Where a row's runs ran: one CPU's name, or each CPU with its count of runs (minutes differ by CPU)."""
+    counts = Counter(cpu_name(e["machine"]) for e in entries)
+    if len(counts) == 1:
+        return next(iter(counts))
+    return ", ".join(f"{cpu} ({n})" for cpu, n in sorted(counts.items()))
+
+
 def sweep_table(data: dict, rows: list[tuple[str, list[str]]]) -> str:
     """A summary row per configuration, from the runs recorded so far, under the sweep header."""
     lines = ["| configuration | seeds (budget) | solved | median episodes | worst episodes | median minutes "
-             "| greedy eval |", "|---|---|---|---|---|---|---|"]
+             "| greedy eval | machine |", "|---|---|---|---|---|---|---|---|"]
     for name, keys in rows:
         entries = load_entries(data, [k for k in keys if _has(data, k)])
         if not entries:
-            lines.append(f"| {name} | none recorded yet | - | - | - | - | - |")
+            lines.append(f"| {name} | none recorded yet | - | - | - | - | - | - |")
             continue
         s = summarise(entries)
         row = summary_row(name, s)
         budgets = sorted({e["config_episodes"] for e in entries})
         budget = f"{budgets[0]}" if len(budgets) == 1 else f"{budgets[0]}-{budgets[-1]}"
-        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({budget}) | ", 1))
+        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({budget}) | ", 1) + f" {machines_text(entries)} |")
     return "\n".join(lines)
 
 
@@ -118,13 +141,13 @@ def _has(data: dict, key: str) -> bool:
 def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:
     """One line per run of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
     lines = ["| seed | `results.json` key | solved at episode | minutes to solve | best trailing-100 mean "
-             "| greedy eval (100 episodes) |", "|---|---|---|---|---|---|"]
+             "| greedy eval (100 episodes) | machine |", "|---|---|---|---|---|---|---|"]
     entries = sorted(load_entries(data, [k for k in row[1] if _has(data, k)]), key=lambda e: e["seed"])
     for e in entries:
         solved = e["solved_episode"] if e["solved_episode"] is not None else f"not in {e['episodes_run']}"
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
         lines.append(f"| {e['seed']} | `{e['key']}` | {solved} | {minutes} | {e['best_mean100']:.2f} "
-                     f"| {e['eval_mean']:.2f} |")
+                     f"| {e['eval_mean']:.2f} | {cpu_name(e['machine'])} |")
     return "\n".join(lines)
 
 
@@ -197,11 +220,12 @@ def sb3_table(data: dict) -> str:
 
 def speed_table(data: dict) -> str:
     """The speed benchmarks' recorded figures (bench_env and bench_learner)."""
-    lines = ["| benchmark (`results.json` key) | ours | baseline | ratio |", "|---|---|---|---|"]
+    lines = ["| benchmark (`results.json` key) | ours | baseline | ratio | machine |", "|---|---|---|---|---|"]
     for key in sorted(k for k in data if k.startswith("speed/")):
         e = data[key]
         for row in e["rows"]:
-            lines.append(f"| `{key}`: {row['what']} | {row['ours']} | {row['baseline']} | {row['ratio']} |")
+            lines.append(f"| `{key}`: {row['what']} | {row['ours']} | {row['baseline']} | {row['ratio']} "
+                         f"| {cpu_name(e['machine'])} |")
     return "\n".join(lines)
 
 
@@ -274,7 +298,8 @@ def tables(data: dict) -> dict[str, str]:
                                        *ABLATIONS,  # the same five seeds in every one-arm row
                                      FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
         # 264: the episode at which the original report's run solved the Unity arm.
-        "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES, ("default", FINAL_1ARM[1][:2])],
+        "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES,
+                                            ("default", of_seeds(FINAL_1ARM[1], [0, 1]))],
                                      at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
         "twin": sweep_table(data, [TWIN_1ARM, TWIN_DEFAULT]),

@@ -80,13 +80,15 @@ def test_headline_states_the_sweep_summary():
     import report_tables
     import sweep
 
-    keys = [k for k in report_tables.FINAL_1ARM[1] if report_tables._has(RESULTS, k)]
-    s = sweep.summarise(sweep.load_entries(RESULTS, keys))
+    keys = report_tables.FINAL_1ARM[1]
+    s = sweep.summarise(sweep.load_entries(RESULTS, keys))  # raises if a listed seed did not run
     headline = REPORT.split("\n\n")[1]
     assert headline.startswith("**Headline.**")
     assert f"**{s['solved']} of {s['runs']} seeds** within {s['budget']} episodes" in headline
     assert f"median of **{sweep._fmt(s['median_episodes'])} episodes**" in headline
     assert f"took {sweep._fmt(s['median_minutes'], 1)} minutes" in headline
+    cpus = [report_tables.cpu_name(RESULTS[k]["machine"]) for k in keys]
+    assert f"minutes on 2 CPU cores ({cpus.count('AMD EPYC')} of the {len(keys)} on an AMD EPYC)" in headline
     keys = [k for k in report_tables.FINAL_20ARM[1] if report_tables._has(RESULTS, k)]
     s20 = sweep.summarise(sweep.load_entries(RESULTS, keys))
     assert f"solved {s20['solved']} of {s20['runs']} seeds within {s20['budget']} episodes" in headline
@@ -97,6 +99,9 @@ def test_headline_states_the_sweep_summary():
     unsolved = sorted((e for e in further if e["solved_episode"] is None), key=lambda e: e["seed"])
     assert f"of {sf['runs']} seeds run after, {sf['solved']} solved" + "".join(
         f", **seed {e['seed']} stalled** (best trailing mean {e['best_mean100']:.2f})" for e in unsolved) in headline
+    by_seed = {e["seed"]: e for e in further}
+    if by_seed[10]["solved_episode"] is not None and RESULTS["sweep/1arm/seed10"]["solved_episode"] is None:
+        assert "seed 10 too, which the previous default lost" in headline
     # "How it compares": the median against the original report's 264 and the best public one-arm run's 197.
     assert f"Our one-arm median of {s['median_episodes']:.0f} episodes over {s['runs']} seeds is " \
            f"{1 - s['median_episodes'] / 264:.0%} below the original report's 264" in REPORT_TEXT
@@ -123,54 +128,50 @@ def test_headline_runs_used_todays_default_config():
     """The runs behind the headline rows trained with what DDPGConfig.for_arms gives now, field by field."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
+    import sweep
 
-    for _, keys in (report_tables.FINAL_1ARM, report_tables.FINAL_20ARM):
-        for key in keys:
-            entry = RESULTS.get(key)
-            if entry is None:
-                continue
+    for _, keys in (report_tables.FINAL_1ARM, report_tables.FURTHER_1ARM, report_tables.FINAL_20ARM):
+        for entry in sweep.load_entries(RESULTS, keys):  # raises if a listed seed did not run
             today = _as_recorded(A.DDPGConfig.for_arms(entry["arms"], seed=entry["seed"]))
-            assert entry["config"] == today, f"{key} ran another config than today's default"
-            assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, key
+            assert entry["config"] == today, f"{entry['key']} ran another config than today's default"
+            assert entry["critic"] == "paper" and not entry["layer_norm"] and entry["final_init"] == 3e-3, entry["key"]
+            assert not entry["stopped"], entry["key"]
+
+
+# What each one-arm ablation row takes away from today's default, by the start of its name.
+ABLATED = {"without twin critics": {"twin_critics": False},
+           "without goals near the hand": {"relabel_achieved": 0.0},
+           "without either": {"twin_critics": False, "relabel_achieved": 0.0},
+           "without relabelling": {"relabel_share": 0.0, "relabel_achieved": 0.0},
+           "without any addition": A.PRESETS["ddpg"]}
 
 
 def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
-    """Each one-arm ablation row ran today's default, on its seeds, with its additions off and nothing else changed.
-
-    The rows remove the additions one after another: goals near the hand (``relabel_achieved`` 0), then
-    relabelling itself (the ``ddpg`` preset); the prose quotes each step's solve counts and worst seed.
-    """
+    """Each one-arm ablation row ran today's default on seeds 0-4 with its additions off and nothing else changed."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
     import sweep
 
-    (near_name, near_keys), (ddpg_name, ddpg_keys) = report_tables.ABLATIONS
-    assert "`relabel_achieved` 0" in near_name and "`ddpg` preset" in ddpg_name
-    for keys, preset, off in ((near_keys, "default", {"relabel_achieved": 0.0}),
-                              (ddpg_keys, "ddpg", A.PRESETS["ddpg"])):
-        assert len(keys) == 5
-        for key in keys:
-            entry = RESULTS[key]
-            assert not entry["stopped"] and entry["preset"] == preset and entry["budget"] == 200, key
-            assert entry["config"] == _as_recorded(A.DDPGConfig(seed=entry["seed"], **off)), key
-    seeds = sorted(RESULTS[k]["seed"] for k in near_keys)
-    assert sorted(RESULTS[k]["seed"] for k in ddpg_keys) == seeds, "the rows must be paired on the same seeds"
-    default_keys = report_tables.of_seeds(report_tables.FINAL_1ARM[1], seeds)
-    default = {RESULTS[k]["seed"]: RESULTS[k] for k in default_keys}
-    assert sorted(default) == seeds
-    n_ddpg, n_near, n_default = (sweep.summarise(sweep.load_entries(RESULTS, keys))["solved"]
-                                 for keys in (ddpg_keys, near_keys, default_keys))
-    assert f"relabelling with goals drawn as at reset took {n_ddpg} of 5 seeds to {n_near}, " \
-           f"and goals near the hand took {n_near} to {n_default}" in REPORT_TEXT
-    near, ddpg = [RESULTS[k] for k in near_keys], [RESULTS[k] for k in ddpg_keys]
-    worst_ddpg, worst_near = (min(runs, key=lambda e: e["best_mean100"]) for runs in (ddpg, near))
-    assert worst_ddpg["solved_episode"] is None and worst_near["solved_episode"] is None
-    assert worst_ddpg["best_mean100"] < 10, "the prose says this seed never learnt"
-    assert f"Without relabelling seed {worst_ddpg['seed']} never learnt (best trailing mean " \
-           f"{worst_ddpg['best_mean100']:.2f})" in REPORT_TEXT
-    assert f"without goals near the hand seed {worst_near['seed']} stalled (best trailing mean " \
-           f"{worst_near['best_mean100']:.2f}; with them it solved at " \
-           f"{default[worst_near['seed']]['solved_episode']})" in REPORT_TEXT
+    assert [name.split(" (")[0] for name, _ in report_tables.ABLATIONS] == list(ABLATED)
+    for (name, keys), off in zip(report_tables.ABLATIONS, ABLATED.values(), strict=True):
+        runs = sweep.load_entries(RESULTS, keys)  # raises if a listed seed did not run
+        assert sorted(e["seed"] for e in runs) == list(range(5)), name
+        for e in runs:
+            assert not e["stopped"] and e["preset"] == ("ddpg" if off is A.PRESETS["ddpg"] else "default"), e["key"]
+            assert e["config_episodes"] == 200 or e["solved_episode"] is not None, e["key"]  # unsolved: in 200
+            assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **off)), e["key"]
+    assert "`relabel_achieved` 0" in report_tables.ABLATIONS[1][0] and "`ddpg` preset" in report_tables.ABLATIONS[-1][0]
+    # The prose's reading: twin critics and goals near the hand stand in for each other on these seeds.
+    default = sweep.load_entries(RESULTS, report_tables.of_seeds(report_tables.FINAL_1ARM[1], range(5)))
+    runs = {name.split(" (")[0]: sweep.load_entries(RESULTS, keys) for name, keys in report_tables.ABLATIONS}
+    solved = {name: sweep.summarise(r)["solved"] for name, r in runs.items()}
+    assert sweep.summarise(default)["solved"] == solved["without twin critics"] == \
+        solved["without goals near the hand"] == 5 > solved["without either"]
+    worst = min(runs["without either"], key=lambda e: e["best_mean100"])
+    assert f"with either alone all 5 solved, without either {solved['without either']} (seed {worst['seed']} " \
+           f"stalled at {worst['best_mean100']:.2f})" in REPORT_TEXT
+    assert f"Without relabelling {solved['without relabelling']} of 5 solved, without any addition " \
+           f"{solved['without any addition']}" in REPORT_TEXT
 
 
 def test_report_speed_prose_matches_the_speed_records():
@@ -196,25 +197,26 @@ def test_report_minutes_floor_matches_the_speed_record_and_the_schedule():
     import report_tables
     import sweep
 
-    rows = {r["what"]: r for r in RESULTS["speed/learner_1thread"]["rows"]}
+    record = RESULTS["speed/learner_1thread"]
+    rows = {r["what"]: r for r in record["rows"]}
     row = rows["ms per update (baseline: the matrix products alone, a floor)"]
     ours, floor = row["ours"], row["baseline"]
     cfg = A.DDPGConfig()
     updates = _updates_an_episode(cfg)
     median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
     minutes = floor * updates * median / 60_000
-    assert f"at {updates:,} updates an episode, the matrix products alone of the median run's {median:.0f} " \
-           f"episodes take {minutes:.1f} minutes on one thread here ({floor} ms an update, " \
-           f"`speed/learner_1thread`; {ours} ms with the rest)" in REPORT_TEXT
-    assert f"update costs {ours} ms and its matrix products alone {floor} ms" in REPORT_TEXT
+    assert report_tables.cpu_name(record["machine"]) == "Intel Xeon" and "On the Xeon, on one torch thread" in REPORT
+    assert f"an update of one critic costs {ours} ms and its matrix products alone {floor} ms" in REPORT_TEXT
     assert f"The default's {updates:,} updates an episode over the median run's {median:.0f} episodes are " \
-           f"{minutes:.1f} minutes of matrix products alone" in REPORT_TEXT
+           f"{minutes:.1f} minutes of matrix products alone (of one critic; the default has two)" in REPORT_TEXT
+    assert cfg.twin_critics and minutes < 8
 
 
 def _multiply_adds(cfg: A.DDPGConfig) -> int:
-    """Multiply-adds of one forward pass of the actor and the critic over a batch (an update's GEMMs scale with it)."""
+    """Multiply-adds of one forward pass of the actor and the critic(s) over a batch (an update's GEMMs scale so)."""
     (a1, a2), (c1, c2), s, a = cfg.actor_units, cfg.critic_units, 33, 4
-    return cfg.batch_size * (s * a1 + a1 * a2 + a2 * a + s * c1 + (c1 + a) * c2 + c2)
+    critics = 2 if cfg.twin_critics else 1
+    return cfg.batch_size * (s * a1 + a1 * a2 + a2 * a + critics * (s * c1 + (c1 + a) * c2 + c2))
 
 
 def test_budget_records_timed_todays_variants_and_the_report_quotes_them():
@@ -245,9 +247,13 @@ def test_budget_records_timed_todays_variants_and_the_report_quotes_them():
     assert f"alone, one torch thread, the fastest of {rounds.pop()} episodes" in REPORT_TEXT and not rounds
     tiny, cheap = one["networks 64/64, batch 32"], one["networks 128/64, batch 64, 10 updates every 10 steps"]
     median = sweep.summarise(sweep.load_entries(RESULTS, report_tables.FINAL_1ARM[1]))["median_episodes"]
-    assert tiny["affordable_episodes"] < median  # "no implementation of this schedule meets 8 minutes here"
-    assert f"at networks of 64/64 and batches of 32 an episode still costs {tiny['seconds']:.2f} s, " \
-           f"{tiny['affordable_episodes']} episodes in 8 minutes (`budget/1arm`)" in REPORT_TEXT
+    assert {report_tables.cpu_name(RESULTS[f"budget/{arms}arm"]["machine"]) for arms in (1, 20)} == {"Intel Xeon"}
+    default = one["the default"]
+    assert default["affordable_episodes"] < median < tiny["affordable_episodes"]  # "not the median", "if they learn"
+    assert f"On the Xeon, alone on one thread, an episode of the default costs {default['seconds']:.2f} s: " \
+           f"8 minutes afford {default['affordable_episodes']} episodes, not the median {median:.0f} " \
+           f"(`budget/1arm`). Networks of 64/64, batches of 32, would afford {tiny['affordable_episodes']}, " \
+           "if they learn" in REPORT_TEXT
     ratio = _multiply_adds(A.DDPGConfig()) / _multiply_adds(A.DDPGConfig(**bench_budget.VARIANTS[tiny["variant"]]))
     assert f"do {ratio:.0f} times fewer multiply-adds than the default, and an episode takes " \
            f"{tiny['seconds'] / one['the default']['seconds']:.2f}x its time" in REPORT_TEXT
@@ -262,7 +268,8 @@ def test_budget_records_timed_todays_variants_and_the_report_quotes_them():
     overrides = json.loads(json.dumps(bench_budget.VARIANTS[cheap["variant"]]))
     assert all(e["overrides"] == overrides and not e["stopped"] and e["solved_episode"] is None for e in probes)
     bests = " and ".join(f"{e['best_mean100']:.2f}" for e in sorted(probes, key=lambda e: e["seed"]))
-    assert f"10 updates every 10 steps, {cheap['seconds']:.2f} s an episode alone ({cheap['affordable_episodes']} " \
+    assert f"10 updates every 10 steps, {cheap['seconds']:.2f} s an episode alone on the Xeon " \
+           f"({cheap['affordable_episodes']} " \
            f"episodes in 8 minutes), left the two hardest seeds unsolved in 200 episodes (best trailing means " \
            f"{bests};" in REPORT_TEXT
 
@@ -274,7 +281,7 @@ def test_report_preset_figures_are_the_recorded_ones():
     assert all(r["solved_episode"] is None and r["episodes_run"] == r["budget"] == 300 for r in runs)
     assert "solved neither seed 0 nor 1 in 300 episodes" in REPORT_TEXT
     assert f"best trailing means of {runs[0]['best_mean100']:.2f} and {runs[1]['best_mean100']:.2f}" in REPORT_TEXT
-    assert f"4,000 an episode, {_seconds_an_episode(runs):.1f} s an episode here" in REPORT_TEXT
+    assert f"4,000 an episode, {_seconds_an_episode(runs):.1f} s an episode on the AMD EPYC" in REPORT_TEXT
     assert f"took {runs[0]['wall_minutes']:.0f} and {runs[1]['wall_minutes']:.0f} minutes" in REPORT_TEXT
     assert runs[0]["config"] == _as_recorded(A.DDPGConfig.report(seed=0))
     assert _updates_an_episode(A.DDPGConfig.report()) == 4000
@@ -336,15 +343,15 @@ def test_twenty_arm_figures_are_the_recorded_ones():
     probes = dict(report_tables.PROBES)
     td3_keys = probes["one arm with TD3's tricks (twenty arms' default)"]
     one_arm = [RESULTS[k] for k in td3_keys]
-    default = {RESULTS[k]["seed"]: RESULTS[k] for k in probes["default, one arm, the same seeds"]}
+    default = {RESULTS[k]["seed"]: RESULTS[k] for k in probes["previous default, one arm, the same seeds"]}
     assert all(e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **A.MANY_ARMS_TD3)) for e in one_arm)
     assert sorted(default) == sorted(e["seed"] for e in one_arm) == report_tables.TD3_1ARM_SEEDS
     assert all(e["solved_episode"] is not None for e in default.values())
     solved = sweep.summarise(sweep.load_entries(RESULTS, td3_keys))["solved"]
     worst = min(one_arm, key=lambda e: e["best_mean100"])
-    assert f"TD3's tricks solved {solved} of {len(one_arm)} seeds (0-4 and 9; the default all {len(default)}): " \
-           f"seed {worst['seed']} never learnt (best trailing mean {worst['best_mean100']:.2f}, against " \
-           f"{default[worst['seed']]['solved_episode']} by default)" in REPORT_TEXT
+    assert f"TD3's tricks solved {solved} of {len(one_arm)} seeds (0-4 and 9; the previous default all " \
+           f"{len(default)}): seed {worst['seed']} never learnt (best trailing mean {worst['best_mean100']:.2f}, " \
+           f"against {default[worst['seed']]['solved_episode']} by the previous default)" in REPORT_TEXT
 
 
 def _ten_episode_means(key: str) -> np.ndarray:
@@ -362,38 +369,46 @@ def test_twenty_arm_stalls_without_td3_are_the_recorded_ones():
     assert len(means[5]) == 15
 
 
-def test_twin_critic_probe_ran_the_default_with_twin_critics_and_the_prose_quotes_it():
-    """Appendix A's twin-critic probe: its runs' config, seed 10's plateau by default, the counts and the costs."""
+def test_twin_critic_probe_ran_todays_default_and_the_prose_quotes_it():
+    """Appendix A's twin critics: today's default against the previous one, seed 10's plateau, counts, costs."""
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import report_tables
     import sweep
 
     twin = sweep.load_entries(RESULTS, report_tables.TWIN_1ARM[1])  # raises if a listed seed did not run
-    default = {RESULTS[k]["seed"]: RESULTS[k] for k in report_tables.TWIN_DEFAULT[1]}
-    assert sorted(e["seed"] for e in twin) == sorted(default), "the probe and the default must pair seed by seed"
+    default = {e["seed"]: e for e in sweep.load_entries(RESULTS, report_tables.TWIN_DEFAULT[1])}
+    assert sorted(e["seed"] for e in twin) == sorted(default), "the two defaults must pair seed by seed"
     for e in twin:
         assert not e["stopped"] and e["preset"] == "default" and e["budget"] == 200, e["seed"]
-        assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], twin_critics=True)), e["seed"]
+        assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"])), e["seed"]  # today's default
+    for e in default.values():
+        assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], twin_critics=False)), e["seed"]
     plateau = _ten_episode_means("sweep/1arm/seed10")[13:]  # episodes 131-200
     assert default[10]["solved_episode"] is None and default[10]["episodes_run"] == 200
     assert f"(`sweep/1arm/seed10`: 10-episode means of {plateau.min():.1f} to {plateau.max():.1f} from " \
            "episode 131 to 200)" in REPORT_TEXT
     by_seed = {e["seed"]: e for e in twin}
     s = sweep.summarise(twin)
-    assert f"Twin critics alone solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
+    assert f"Twin critics solved {s['solved']} of {s['runs']} seeds, seed 10 at " \
            f"{by_seed[10]['solved_episode']} episodes" in REPORT_TEXT
-    assert f"**Twin critics as one arm's default**: alone they solved {s['solved']} of {s['runs']} seeds" \
-        in REPORT_TEXT
     both = sorted(seed for seed, e in default.items() if e["solved_episode"] is not None)
     assert all(by_seed[seed]["solved_episode"] is not None for seed in both)
     slower = [seed for seed in both if by_seed[seed]["solved_episode"] > default[seed]["solved_episode"]]
     faster = [seed for seed in both if by_seed[seed]["solved_episode"] < default[seed]["solved_episode"]]
-    assert f"of the {len(both)} seeds the default also solved, they took fewer episodes on {len(faster)} and " \
-           f"more on {len(slower)} (seeds {', '.join(map(str, slower))})" in REPORT_TEXT
-    assert f"({_seconds_an_episode(twin):.2f} s against {_seconds_an_episode(list(default.values())):.2f} " \
-           "with two seeds side by side)" in REPORT_TEXT
-    d = sweep.summarise(sweep.load_entries(RESULTS, report_tables.TWIN_DEFAULT[1]))
-    assert f"the median run took {s['median_minutes']:.1f} minutes against {d['median_minutes']:.1f}" in REPORT_TEXT
+    assert f"of the {len(both)} seeds the previous default also solved, they took fewer episodes on " \
+           f"{len(faster)} and more on {len(slower)} (seeds {', '.join(map(str, slower))})" in REPORT_TEXT
+    # Costs on one machine: the AMD EPYC, where both defaults ran the same seeds.
+    amd = [e for e in twin if report_tables.cpu_name(e["machine"]) == "AMD EPYC"]
+    amd_default = [default[e["seed"]] for e in amd]
+    assert {report_tables.cpu_name(e["machine"]) for e in amd_default} == {"AMD EPYC"}
+    xeon = [e for e in twin if report_tables.cpu_name(e["machine"]) == "Intel Xeon"]
+    assert len(amd) + len(xeon) == len(twin)
+    assert f"On the AMD EPYC a second critic makes an episode dearer ({_seconds_an_episode(amd):.2f} s against " \
+           f"{_seconds_an_episode(amd_default):.2f} with two seeds side by side): the median run took " \
+           f"{sweep.summarise(amd)['median_minutes']:.1f} minutes against " \
+           f"{sweep.summarise(amd_default)['median_minutes']:.1f}" in REPORT_TEXT
+    assert f"On an Intel Xeon an episode of the default took {_seconds_an_episode(xeon):.2f} s, on " \
+           f"the AMD EPYC of earlier sessions {_seconds_an_episode(amd):.2f}" in REPORT_TEXT
 
 
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():

@@ -149,3 +149,19 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
     for name, fields in bench_budget.VARIANTS.items():
         cfg = A.DDPGConfig.for_arms(1, **fields)  # a misspelt field or a bad value raises here
         assert (cfg == default) == (name == "the default"), name
+
+
+def test_sweep_table_names_the_cpu_of_each_row_and_counts_runs_per_cpu_where_they_differ():
+    import report_tables
+
+    amd, xeon = "AMD EPYC, 2 cores, torch 2.13.0+cpu with 1 threads", \
+        "Intel(R) Xeon(R) Processor, 2 cores, torch 2.13.0+cpu with 1 threads"
+    assert report_tables.cpu_name(amd) == "AMD EPYC" and report_tables.cpu_name(xeon) == "Intel Xeon"
+    data = {f"a/seed{i}": dict(run(i, 120 + i, 10.0), machine=amd) for i in range(2)}
+    data.update({"b/seed0": dict(run(0, 130, 5.0), machine=xeon), "b/seed1": dict(run(1, 140, 6.0), machine=amd),
+                 "b/seed2": dict(run(2, 150, 7.0), machine=amd)})
+    rows = report_tables.sweep_table(data, [("A", ["a/seed0", "a/seed1"]),
+                                            ("B", ["b/seed0", "b/seed1", "b/seed2"])]).splitlines()
+    assert rows[0].endswith("| greedy eval | machine |") and rows[1].count("|") == rows[0].count("|")
+    assert rows[2].endswith("| AMD EPYC |") and rows[2].count("|") == rows[0].count("|")
+    assert rows[3].endswith("| AMD EPYC (2), Intel Xeon (1) |")
