@@ -411,6 +411,16 @@ def test_twin_critic_probe_ran_todays_default_and_the_prose_quotes_it():
            f"the AMD EPYC of earlier sessions {_seconds_an_episode(amd):.2f}" in REPORT_TEXT
 
 
+def test_goal_speed_diagnostic_scored_the_committed_actor_and_the_prose_quotes_it():
+    """Appendix D: the record is of today's checkpoint (its mean is the notebook's evaluation, same seeds)."""
+    record = RESULTS["by_goal_speed/checkpoint_actor.pth"]
+    assert record["seed"] == NOTEBOOK_RUN["eval_seed"] and record["episodes"] == 100
+    assert record["mean"] == NOTEBOOK_RUN["eval_mean"], "rerun benchmarks/score_by_goal.py checkpoint_actor.pth"
+    weights = [b["weights"] for b in record["bins"]]
+    assert f"its mean of {record['mean']:.2f} is the notebook's evaluation) holds {min(weights):.1f} to " \
+           f"{max(weights):.1f} at every goal speed" in REPORT_TEXT
+
+
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     assert len(main) <= 12_000, len(main)
