@@ -157,7 +157,8 @@ def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
         runs = sweep.load_entries(RESULTS, keys)  # raises if a listed seed did not run
         assert sorted(e["seed"] for e in runs) == list(range(5)), name
         for e in runs:
-            assert not e["stopped"] and e["preset"] == ("ddpg" if off is A.PRESETS["ddpg"] else "default"), e["key"]
+            preset = e.get("preset", "default")  # the earliest runs predate presets: their config says the rest
+            assert not e["stopped"] and preset == ("ddpg" if off is A.PRESETS["ddpg"] else "default"), e["key"]
             assert e["config_episodes"] == 200 or e["solved_episode"] is not None, e["key"]  # unsolved: in 200
             assert e["config"] == _as_recorded(A.DDPGConfig(seed=e["seed"], **off)), e["key"]
     assert "`relabel_achieved` 0" in report_tables.ABLATIONS[1][0] and "`ddpg` preset" in report_tables.ABLATIONS[-1][0]
