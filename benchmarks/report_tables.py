@@ -45,16 +45,15 @@ FINAL_1ARM = ("default, one arm", run_keys("tuning", 1, "_twin", list(range(10))
 FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("tuning", 1, "_twin", [10, 11, 12, 13]))
 # The one-arm default before twin critics, on the AMD EPYC of earlier sessions. Its seeds 2 and 4 ran first as a
 # probe, with the same settings given by --set (tuning/1arm_relabel0.8_achieved0.5).
-PREVIOUS_1ARM = ("previous default, one arm (without twin critics)", run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9])
+PREVIOUS_1ARM = (run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])  # seeds 0-13
                  + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
-PREVIOUS_FURTHER_1ARM = run_keys("sweep", 1, "", [10, 11, 12, 13])
 # Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
 # settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
 FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
 DDPG_1ARM = run_keys("tuning", 1, "_ddpg", list(range(5)))  # one arm, every addition off (the `ddpg` preset)
 # One arm's default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
-    ("without twin critics (the previous default)", of_seeds(PREVIOUS_1ARM[1], range(5))),
+    ("without twin critics (the previous default)", of_seeds(PREVIOUS_1ARM, range(5))),
     ("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5)))),
     ("without either", run_keys("tuning", 1, "_achieved0", list(range(5)))),
     ("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5)))),
@@ -74,14 +73,14 @@ PROBES = [
     ("one arm, networks 128/64, batch 64, 10 updates every 10 steps",
      run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4])),
     ("one arm with TD3's tricks (twenty arms' default)", TD3_1ARM),
-    ("previous default, one arm, the same seeds", of_seeds(PREVIOUS_1ARM[1], TD3_1ARM_SEEDS)),
+    ("previous default, one arm, the same seeds", of_seeds(PREVIOUS_1ARM, TD3_1ARM_SEEDS)),
     ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
     ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
      run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
 ]
 # Today's one-arm default against the previous one (without twin critics), seed by seed.
 TWIN_1ARM = ("default, one arm (twin critics)", FINAL_1ARM[1] + FURTHER_1ARM[1])
-TWIN_DEFAULT = ("previous default, the same seeds", PREVIOUS_1ARM[1] + PREVIOUS_FURTHER_1ARM)
+TWIN_DEFAULT = ("previous default, the same seeds", PREVIOUS_1ARM)
 TWIN_COLUMNS = [("default", TWIN_1ARM[1]), ("previous default", TWIN_DEFAULT[1]), ("TD3's three tricks", TD3_1ARM)]
 REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
 # Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
@@ -292,7 +291,7 @@ def tables(data: dict) -> dict[str, str]:
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
         "headline": sweep_table(data, [FINAL_1ARM, FURTHER_1ARM, FINAL_20ARM]),
-        "seeds_1arm": per_seed_table(data, (FINAL_1ARM[0], FINAL_1ARM[1] + FURTHER_1ARM[1])),
+        "seeds_1arm": per_seed_table(data, (FINAL_1ARM[0], TWIN_1ARM[1])),  # seeds 0-13
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
         "ablation": sweep_table(data, [("default, one arm", of_seeds(FINAL_1ARM[1], range(5))),
                                        *ABLATIONS,  # the same five seeds in every one-arm row

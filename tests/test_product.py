@@ -100,8 +100,8 @@ def test_headline_states_the_sweep_summary():
     assert f"of {sf['runs']} seeds run after, {sf['solved']} solved" + "".join(
         f", **seed {e['seed']} stalled** (best trailing mean {e['best_mean100']:.2f})" for e in unsolved) in headline
     by_seed = {e["seed"]: e for e in further}
-    if by_seed[10]["solved_episode"] is not None and RESULTS["sweep/1arm/seed10"]["solved_episode"] is None:
-        assert "seed 10 too, which the previous default lost" in headline
+    assert by_seed[10]["solved_episode"] is not None and RESULTS["sweep/1arm/seed10"]["solved_episode"] is None
+    assert "seed 10 too, which the previous default lost" in headline
     # "How it compares": the median against the original report's 264 and the best public one-arm run's 197.
     assert f"Our one-arm median of {s['median_episodes']:.0f} episodes over {s['runs']} seeds is " \
            f"{1 - s['median_episodes'] / 264:.0%} below the original report's 264" in REPORT_TEXT
@@ -152,11 +152,12 @@ def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
     import report_tables
     import sweep
 
-    assert [name.split(" (")[0] for name, _ in report_tables.ABLATIONS] == list(ABLATED)
-    for (name, keys), off in zip(report_tables.ABLATIONS, ABLATED.values(), strict=True):
-        runs = sweep.load_entries(RESULTS, keys)  # raises if a listed seed did not run
-        assert sorted(e["seed"] for e in runs) == list(range(5)), name
-        for e in runs:
+    # Each row's runs by its short name; load_entries raises if a listed seed did not run.
+    runs = {name.split(" (")[0]: sweep.load_entries(RESULTS, keys) for name, keys in report_tables.ABLATIONS}
+    assert list(runs) == list(ABLATED)
+    for name, off in ABLATED.items():
+        assert sorted(e["seed"] for e in runs[name]) == list(range(5)), name
+        for e in runs[name]:
             preset = e.get("preset", "default")  # the earliest runs predate presets: their config says the rest
             assert not e["stopped"] and preset == ("ddpg" if off is A.PRESETS["ddpg"] else "default"), e["key"]
             assert e["config_episodes"] == 200 or e["solved_episode"] is not None, e["key"]  # unsolved: in 200
@@ -164,7 +165,6 @@ def test_one_arm_ablation_rows_ran_the_default_with_only_their_additions_off():
     assert "`relabel_achieved` 0" in report_tables.ABLATIONS[1][0] and "`ddpg` preset" in report_tables.ABLATIONS[-1][0]
     # The prose's reading: twin critics and goals near the hand stand in for each other on these seeds.
     default = sweep.load_entries(RESULTS, report_tables.of_seeds(report_tables.FINAL_1ARM[1], range(5)))
-    runs = {name.split(" (")[0]: sweep.load_entries(RESULTS, keys) for name, keys in report_tables.ABLATIONS}
     solved = {name: sweep.summarise(r)["solved"] for name, r in runs.items()}
     assert sweep.summarise(default)["solved"] == solved["without twin critics"] == \
         solved["without goals near the hand"] == 5 > solved["without either"]
