@@ -21,10 +21,9 @@ import math
 import os
 import tempfile
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -67,8 +66,6 @@ class DDPGConfig:
     """Gradient updates in each learning phase."""
     warmup: int = 1_000
     """Transitions stored before the first update."""
-    n_step: int = 1
-    """Steps of reward summed before bootstrapping (1: the paper's one-step target)."""
     ou_mu: float = 0.0
     """Mean the OU noise reverts to."""
     ou_theta: float = 0.15
@@ -103,7 +100,7 @@ class DDPGConfig:
     """Seed of the networks, the noise, the replay sampling and the env."""
 
     def __post_init__(self) -> None:
-        positive_ints = ("buffer_size", "batch_size", "learn_every", "learn_updates", "n_step", "policy_delay")
+        positive_ints = ("buffer_size", "batch_size", "learn_every", "learn_updates", "policy_delay")
         for name in positive_ints:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -124,9 +121,6 @@ class DDPGConfig:
         for name in ("relabel_share", "relabel_achieved"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
-        if self.relabel_share > 0 and self.n_step > 1:
-            raise ValueError("relabel_share > 0 needs n_step 1: a relabelled goal changes one step's reward, "
-                             f"not an n-step sum (got n_step {self.n_step})")
         if self.batch_size > self.buffer_size:
             raise ValueError(f"batch_size ({self.batch_size}) must not exceed buffer_size "
                              f"({self.buffer_size})")
@@ -237,28 +231,48 @@ def make_adam(params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) 
     return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=fused)
 
 
-def apply_grads(optimizer: torch.optim.Optimizer, grads: tuple[torch.Tensor, ...], max_norm: float = 0.0) -> None:
-    """One optimiser step with ``grads`` (one per parameter, in the optimiser's order), clipped first.
+def flatten_parameters(modules: list[torch.nn.Module]) -> torch.Tensor:
+    """Move the parameters of ``modules`` into one contiguous vector and return it.
 
-    The learner takes gradients with ``torch.autograd.grad`` (the actor's loss
-    then computes no gradients for the critic's weights), so they are put into
-    ``.grad`` here, where the optimiser and ``clip_grad_norm_`` look for them.
+    Each parameter becomes a view of the vector, so the modules compute as
+    before, while the optimiser, the gradient clipping and the soft update each
+    make one call over the whole vector instead of one per weight and bias
+    (on small networks the per-call cost, not the arithmetic, is what they
+    cost). Loading a ``state_dict`` copies into the views and keeps them.
+    Call it after the modules are on their device: ``.to()`` would make copies.
 
     Args:
-        optimizer: An optimiser with one parameter group.
-        grads: The gradients.
-        max_norm: Largest joint L2 norm of the gradients (0: no clipping).
+        modules: Modules whose parameters, in order, make up the vector.
+
+    Returns:
+        The vector, (P,) for P parameters in all; it does not require grad.
     """
-    params = optimizer.param_groups[0]["params"]
-    for p, g in zip(params, grads, strict=True):
-        p.grad = g
-    if max_norm > 0:
-        torch.nn.utils.clip_grad_norm_(params, max_norm, foreach=True)
-    optimizer.step()
+    params = [p for m in modules for p in m.parameters()]
+    flat = torch.cat([p.detach().reshape(-1) for p in params])
+    offset = 0
+    for p in params:
+        p.data = flat[offset:offset + p.numel()].view_as(p)
+        offset += p.numel()
+    return flat
 
 
 Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray]
 """``relabel(states, next_states, rng) -> rewards``: new goals written in place, their rewards returned."""
+
+
+class Batch(NamedTuple):
+    """Transitions as float32 tensors: (B, ·) for one batch, (K, B, ·) for a learning phase of K batches."""
+
+    states: torch.Tensor
+    """(…, S)"""
+    actions: torch.Tensor
+    """(…, A)"""
+    rewards: torch.Tensor
+    """(…, 1)"""
+    next_states: torch.Tensor
+    """(…, S): the states to bootstrap from."""
+    terminals: torch.Tensor
+    """(…, 1): 1 where the episode really ended there, else 0."""
 
 
 class ReplayBuffer:
@@ -276,10 +290,10 @@ class ReplayBuffer:
                  device: torch.device | str = "cpu") -> None:
         self.capacity = capacity
         self.device = torch.device(device)
-        # One row per transition: [state, action, reward, next_state, terminal, horizon].
-        # One table, so that a sample is one gather and one copy, not six.
-        widths = {"states": state_size, "actions": action_size, "rewards": 1,
-                  "next_states": state_size, "terminals": 1, "horizons": 1}
+        # One row per transition: [state, action, reward, next_state, terminal], in Batch's order.
+        # One table, so that a sample is one gather and one copy, not five.
+        widths = {"states": state_size, "actions": action_size, "rewards": 1, "next_states": state_size,
+                  "terminals": 1}
         self._table = np.zeros((capacity, sum(widths.values())), dtype=np.float32)
         self._columns: list[slice] = []
         start = 0
@@ -287,7 +301,6 @@ class ReplayBuffer:
             self._columns.append(slice(start, start + width))
             setattr(self, name, self._table[:, start:start + width])  # a view, e.g. self.states (capacity, S)
             start += width
-        self.horizons[:] = 1.0  # env steps between a state and the state it bootstraps from
         self.rng = np.random.default_rng(seed)
         self.pos = 0  # where the next transition goes
         self.size = 0  # transitions stored
@@ -296,19 +309,16 @@ class ReplayBuffer:
         return self.size
 
     def add(self, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray | float,
-            next_states: np.ndarray, terminals: np.ndarray | bool,
-            horizons: np.ndarray | int = 1) -> None:
+            next_states: np.ndarray, terminals: np.ndarray | bool) -> None:
         """Store one transition, or one from each of N arms.
 
         Args:
             states: (S,) or (N, S).
             actions: (A,) or (N, A).
-            rewards: scalar or (N,): the (discounted sum of) reward(s) earned.
+            rewards: scalar or (N,).
             next_states: (S,) or (N, S): the state to bootstrap from.
             terminals: scalar or (N,): True only where the episode really ended
                 (never for a time-limit truncation).
-            horizons: scalar or (N,): env steps between ``states`` and
-                ``next_states`` (more than 1 for n-step returns).
         """
         states = np.atleast_2d(states)
         n = len(states)
@@ -318,17 +328,19 @@ class ReplayBuffer:
         self.rewards[idx, 0] = rewards
         self.next_states[idx] = np.reshape(next_states, (n, -1))
         self.terminals[idx, 0] = terminals
-        self.horizons[idx, 0] = horizons
         self.pos = int((self.pos + n) % self.capacity)
         self.size = min(self.size + n, self.capacity)
 
-    def sample(self, batch_size: int, relabel: Relabel | None = None,
-               share: float = 0.0) -> tuple[torch.Tensor, ...]:
-        """Draw ``batch_size`` transitions with replacement: :meth:`sample_batches` with one batch."""
-        return self.sample_batches(1, batch_size, relabel, share)[0]
+    def sample(self, batch_size: int, relabel: Relabel | None = None, share: float = 0.0) -> Batch:
+        """Draw ``batch_size`` transitions with replacement: :meth:`sample_batches` with one batch.
+
+        Returns:
+            A :class:`Batch` of (B, ·) tensors.
+        """
+        return Batch(*(x[0] for x in self.sample_batches(1, batch_size, relabel, share)))
 
     def sample_batches(self, n_batches: int, batch_size: int, relabel: Relabel | None = None,
-                       share: float = 0.0) -> list[tuple[torch.Tensor, ...]]:
+                       share: float = 0.0) -> Batch:
         """Draw ``n_batches`` batches of ``batch_size`` transitions with replacement, in one go.
 
         One gather, one relabelling call and one copy to the device serve a
@@ -337,8 +349,8 @@ class ReplayBuffer:
         ``n_batches`` calls of :meth:`sample` without relabelling, in order.
 
         Args:
-            n_batches: Batches to draw.
-            batch_size: Transitions per batch.
+            n_batches: Batches K to draw.
+            batch_size: Transitions B per batch.
             relabel: Called once as ``relabel(states, next_states, rng)`` on the
                 first ``round(share * batch_size)`` rows of every batch (copies,
                 not the stored rows), with this buffer's generator: it rewrites
@@ -346,16 +358,14 @@ class ReplayBuffer:
             share: Share of each batch passed to ``relabel``.
 
         Returns:
-            One tuple per batch of states (B, S), actions (B, A), rewards (B, 1),
-            next_states (B, S), terminals (B, 1), horizons (B, 1): float32
-            tensors on the buffer's device.
+            A :class:`Batch` of (K, B, ·) tensors on the buffer's device.
         """
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         if not 0.0 <= share <= 1.0:
             raise ValueError(f"share must be in [0, 1], got {share!r}")
         idx = self.rng.integers(0, self.size, size=n_batches * batch_size)
-        # (batches, B, 2S + A + 3), a copy: relabelling leaves the buffer as it was.
+        # (K, B, 2S + A + 2), a copy: relabelling leaves the buffer as it was.
         rows = self._table[idx].reshape(n_batches, batch_size, -1)
         k = round(share * batch_size) if relabel is not None else 0
         if k > 0:
@@ -364,7 +374,7 @@ class ReplayBuffer:
             rewards[:, 0] = relabel(states, next_states, self.rng)
             rows[:, :k] = head.reshape(n_batches, k, -1)
         table = torch.from_numpy(rows).to(self.device)
-        return [tuple(batch[:, c] for c in self._columns) for batch in table]  # views, no further copies
+        return Batch(*(table[..., c] for c in self._columns))  # views, no further copies
 
 
 class OUNoise:
@@ -399,7 +409,7 @@ class OUNoise:
 
 
 class Agent:
-    """DDPG: a deterministic actor, a Q critic, their targets, a replay buffer and OU noise.
+    """DDPG: a deterministic actor, a Q critic (two with TD3's twin critics), their targets, a buffer and OU noise.
 
     Args:
         state_size: Observation size S.
@@ -431,20 +441,28 @@ class Agent:
         self.device = torch.device(device)
         self.num_arms = num_arms
         seed = cfg.seed
-        self.actor = actor_class(state_size, action_size, seed, *cfg.actor_units).to(self.device)
-        self.actor_target = actor_class(state_size, action_size, seed, *cfg.actor_units).to(self.device)
-        self.critic = critic_class(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
-        self.critic_target = critic_class(state_size, action_size, seed + 1, *cfg.critic_units).to(self.device)
-        critic_params = list(self.critic.parameters())
-        self.critic2 = self.critic2_target = None  # TD3's second critic, with twin_critics
-        if cfg.twin_critics:
-            self.critic2 = critic_class(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
-            self.critic2_target = critic_class(state_size, action_size, seed + 4, *cfg.critic_units).to(self.device)
-            critic_params += list(self.critic2.parameters())
-        self._actor_params, self._critic_params = list(self.actor.parameters()), critic_params
-        self.actor_optimizer = make_adam(self._actor_params, lr=cfg.lr_actor)
+
+        def build(cls: Callable[..., torch.nn.Module], net_seed: int, units: tuple[int, int]) -> torch.nn.Module:
+            return cls(state_size, action_size, net_seed, *units).to(self.device)
+
+        # A target starts as a copy of its network: the same class and seed.
+        self.actor, self.actor_target = (build(actor_class, seed, cfg.actor_units) for _ in range(2))
+        critic_seeds = (seed + 1, seed + 4) if cfg.twin_critics else (seed + 1,)
+        self.critics = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
+        self.critic_targets = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
+        self.critic, self.critic_target = self.critics[0], self.critic_targets[0]
+        # TD3's second critic and its target, with twin_critics (else None).
+        self.critic2, self.critic2_target = (self.critics[1], self.critic_targets[1]) if cfg.twin_critics else (None,
+                                                                                                                None)
+        self._actor_params, self._critic_params = list(self.actor.parameters()), list(self.critics.parameters())
+        # Each group's weights as one vector: Adam, the clipping and the soft update are one call
+        # each, not one per tensor (flatten_parameters).
+        self._actor_flat, self._actor_target_flat = (flatten_parameters([n]) for n in (self.actor, self.actor_target))
+        self._critic_flat = flatten_parameters(list(self.critics))
+        self._critic_target_flat = flatten_parameters(list(self.critic_targets))
+        self.actor_optimizer = make_adam([self._actor_flat], lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
-        self.critic_optimizer = make_adam(critic_params, lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
+        self.critic_optimizer = make_adam([self._critic_flat], lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
         self._target_gen = torch.Generator(self.device).manual_seed(seed + 5)  # target policy smoothing
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
@@ -452,14 +470,9 @@ class Agent:
         # Gymnasium's running statistics (Chan et al.'s parallel algorithm), counted from zero: its
         # default prior of 1e-4 observations at mean 0 would shift the first statistics a little.
         self.obs_stats = RunningMeanStd(epsilon=0.0, shape=(state_size,))
-        self._pending: deque[tuple[np.ndarray, ...]] = deque()  # transitions awaiting n-step returns
         self.t_step = 0  # env steps seen by step()
         self.episodes = 0  # episodes started with reset()
         self.updates = 0  # gradient updates done
-        self._pairs = [(list(self.actor_target.parameters()), list(self.actor.parameters())),
-                       (list(self.critic_target.parameters()), list(self.critic.parameters()))]
-        if self.critic2 is not None:
-            self._pairs.append((list(self.critic2_target.parameters()), list(self.critic2.parameters())))
 
     # --- acting -------------------------------------------------------------------
     def act(self, states: np.ndarray, add_noise: bool = True) -> np.ndarray:
@@ -476,13 +489,12 @@ class Agent:
         return np.clip(actions, -1.0, 1.0).astype(np.float32)
 
     def reset(self) -> None:
-        """Start of an episode: restart (and decay) the noise; store what n-step returns held back."""
+        """Start of an episode: restart (and decay) the noise."""
         cfg = self.config
         if self.episodes > 0:
             self.noise.sigma = max(cfg.ou_sigma_min, self.noise.sigma * cfg.ou_sigma_decay)
         self.episodes += 1
         self.noise.reset()
-        self._flush()
 
     # --- learning -----------------------------------------------------------------
     def step(self, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray | float,
@@ -500,57 +512,21 @@ class Agent:
                 course template multiplied by (1 - done) at the time limit and
                 taught the critic that the world ends every 1000 steps).
         """
-        self._store(np.atleast_2d(states), np.atleast_2d(actions), np.atleast_1d(rewards),
-                    np.atleast_2d(next_states), np.atleast_1d(terminals))
-        if self.config.normalize_obs:
+        self.memory.add(states, actions, rewards, next_states, terminals)
+        cfg = self.config
+        if cfg.normalize_obs:
             self.obs_stats.update(np.atleast_2d(next_states))
         self.t_step += 1
-        cfg = self.config
         if self.t_step % cfg.learn_every == 0 and len(self.memory) >= max(cfg.batch_size, cfg.warmup):
             if cfg.normalize_obs:
                 self._sync_normaliser()
-            # The phase's batches are all drawn before its first update: no transition arrives
-            # in between, so they come from the same buffer as draws before each update would
-            # (and, without relabelling, are exactly those draws).
-            for batch in self.memory.sample_batches(cfg.learn_updates, cfg.batch_size, self.relabel,
-                                                    cfg.relabel_share):
-                self.learn(batch)
-
-    def _store(self, states: np.ndarray, actions: np.ndarray, rewards: np.ndarray,
-               next_states: np.ndarray, terminals: np.ndarray) -> None:
-        """Put one step of N arms in the buffer, as n-step transitions when ``n_step`` > 1."""
-        if self.config.n_step == 1:
-            self.memory.add(states, actions, rewards, next_states, terminals)
-            return
-        if self._pending and len(self._pending[0][0]) != len(states):
-            self._flush()  # the set of arms changed: close the windows open so far
-        self._pending.append((states, actions, rewards, next_states, terminals))
-        if len(self._pending) == self.config.n_step:
-            self._emit_oldest()
-
-    def _emit_oldest(self) -> None:
-        """Store the oldest pending step with the rewards of the steps after it (at most n_step).
-
-        An arm's window stops at its terminal step: what follows belongs to a new episode.
-        """
-        states, actions, _, next_states, _ = self._pending[0]
-        gamma = self.config.gamma
-        n = len(states)
-        ret, disc, horizon = np.zeros(n), np.ones(n), np.zeros(n)
-        last, ended = next_states.copy(), np.zeros(n, dtype=bool)
-        for _, _, r, s2, term in self._pending:
-            live = ~ended
-            ret[live] += disc[live] * r[live]
-            disc[live] *= gamma
-            horizon[live] += 1
-            last[live] = s2[live]
-            ended |= term.astype(bool)
-        self.memory.add(states, actions, ret, last, ended, horizon)
-        self._pending.popleft()
-
-    def _flush(self) -> None:
-        while self._pending:
-            self._emit_oldest()
+            # The phase's batches are all drawn, and standardised, before its first update: no
+            # transition arrives and no statistic changes in between, so they are what draws
+            # before each update would be (and, without relabelling, exactly those draws).
+            phase = self._standardised(self.memory.sample_batches(cfg.learn_updates, cfg.batch_size,
+                                                                  self.relabel, cfg.relabel_share))
+            for batch in zip(*phase, strict=True):  # (K, B, ·) -> K batches of (B, ·)
+                self.update(Batch(*batch))
 
     def _sync_normaliser(self) -> None:
         mean = torch.as_tensor(self.obs_stats.mean, dtype=torch.float32, device=self.device)
@@ -560,46 +536,78 @@ class Agent:
             net.set_normaliser(mean, std)
 
     def _all_networks(self) -> list[torch.nn.Module]:
-        nets = [self.actor, self.actor_target, self.critic, self.critic_target, self.critic2, self.critic2_target]
-        return [net for net in nets if net is not None]
+        return [self.actor, self.actor_target, *self.critics, *self.critic_targets]
 
-    def learn(self, batch: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, torch.Tensor]:
+    def _standardised(self, batch: Batch) -> Batch:
+        """``batch`` with its states and next states standardised (see :meth:`model.Actor.normalise`).
+
+        All networks hold the same observation statistics (_sync_normaliser and
+        load set them together), so a batch is standardised once, not once per network.
+        """
+        return batch._replace(states=self.actor.normalise(batch.states),
+                              next_states=self.actor.normalise(batch.next_states))
+
+    def learn(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
+        """One gradient update on a batch of transitions as stored: :meth:`update` on it, standardised.
+
+        Args:
+            batch: A :class:`Batch` of (B, ·) tensors, as from :meth:`ReplayBuffer.sample`.
+
+        Returns:
+            What :meth:`update` returns.
+        """
+        return self.update(self._standardised(batch))
+
+    def update(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         """One gradient update of the critic(s), then (every ``policy_delay``-th) the actor and the targets.
 
         With the TD3 fields off (``twin_critics`` False, ``target_noise`` 0,
         ``policy_delay`` 1) this is DDPG's update; TD3 is DDPG with the three on.
 
         Args:
-            batch: states (B, S), actions (B, A), rewards (B, 1), next_states
-                (B, S), terminals (B, 1), horizons (B, 1), as from
-                :meth:`ReplayBuffer.sample`.
+            batch: A :class:`Batch` of (B, ·) tensors whose states and next
+                states are standardised (:meth:`learn` takes them as stored).
 
         Returns:
             The critic's and the actor's loss, 0-dim tensors (not Python floats:
             fetching a float would wait for the device on every update). On an
             update that skips the actor (``policy_delay``), the actor's loss is NaN.
         """
-        states, actions, rewards, next_states, terminals, horizons = batch
+        z, actions, rewards, z_next, terminals = batch
         cfg = self.config
-        # All networks hold the same observation statistics (_sync_normaliser and
-        # load set them together), so each batch is standardised once, not five times.
-        z, z_next = self.actor.normalise(states), self.actor.normalise(next_states)
-        # Critic: regress Q(s, a) on the TD target.
+        # Critic(s): regress Q(s, a) on the TD target.
         with torch.no_grad():
-            target = self._bootstrap(rewards, self._target_q(z_next), terminals, horizons)
-        critic_loss = F.mse_loss(self.critic.from_standardised(z, actions), target)
-        if self.critic2 is not None:
-            critic_loss = critic_loss + F.mse_loss(self.critic2.from_standardised(z, actions), target)
-        apply_grads(self.critic_optimizer, torch.autograd.grad(critic_loss, self._critic_params), cfg.critic_grad_clip)
+            target = self._bootstrap(rewards, self._target_q(z_next), terminals)
+        critic_loss = sum(F.mse_loss(critic.from_standardised(z, actions), target) for critic in self.critics)
+        self._gradient_step(self.critic_optimizer, critic_loss, self._critic_params, cfg.critic_grad_clip)
         self.updates += 1
         if self.updates % cfg.policy_delay:
             return critic_loss.detach(), torch.tensor(math.nan)
-        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. autograd.grad asks
-        # for the actor's gradients only, so none are wasted on the critic's weights.
+        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta.
         actor_loss = -self.critic.from_standardised(z, self.actor.from_standardised(z)).mean()
-        apply_grads(self.actor_optimizer, torch.autograd.grad(actor_loss, self._actor_params))
+        self._gradient_step(self.actor_optimizer, actor_loss, self._actor_params)
         self.soft_update(cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
+
+    @staticmethod
+    def _gradient_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor, params: list[torch.Tensor],
+                       max_norm: float = 0.0) -> None:
+        """One step of ``optimizer`` (over one flat vector of ``params``) down ``loss``'s gradient, clipped first.
+
+        ``autograd.grad`` asks for the gradients of ``params`` only: the actor's
+        loss then computes none for the critic's weights, which it passes through.
+
+        Args:
+            optimizer: An optimiser over the vector that :func:`flatten_parameters` made of ``params``.
+            loss: A 0-dim tensor.
+            params: The parameters, in the vector's order.
+            max_norm: Largest L2 norm of the gradient, of all ``params`` together (0: no clipping).
+        """
+        (flat,) = optimizer.param_groups[0]["params"]
+        flat.grad = torch.cat([g.reshape(-1) for g in torch.autograd.grad(loss, params)])
+        if max_norm > 0:
+            torch.nn.utils.clip_grad_norm_(flat, max_norm)
+        optimizer.step()
 
     def _target_q(self, z_next: torch.Tensor) -> torch.Tensor:
         """Q'(s', mu'(s')) on standardised next states (B, S) -> (B, 1), with the TD3 options."""
@@ -615,30 +623,29 @@ class Agent:
         return q_next
 
     @torch.no_grad()
-    def td_target(self, rewards: torch.Tensor, next_states: torch.Tensor, terminals: torch.Tensor,
-                  horizons: torch.Tensor | None = None) -> torch.Tensor:
-        """R + gamma^h * Q'(s', mu'(s')), with no bootstrap after a terminal state; (B, 1).
+    def td_target(self, rewards: torch.Tensor, next_states: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
+        """R + gamma * Q'(s', mu'(s')), with no bootstrap after a terminal state: (B, 1), (B, S), (B, 1) -> (B, 1)."""
+        return self._bootstrap(rewards, self._target_q(self.actor.normalise(next_states)), terminals)
 
-        ``h`` is each transition's horizon (1, or up to ``n_step`` for n-step returns).
-        """
-        return self._bootstrap(rewards, self._target_q(self.actor.normalise(next_states)), terminals, horizons)
-
-    def _bootstrap(self, rewards: torch.Tensor, q_next: torch.Tensor, terminals: torch.Tensor,
-                   horizons: torch.Tensor | None) -> torch.Tensor:
-        discount = self.config.gamma if horizons is None else self.config.gamma ** horizons
-        return rewards + discount * (1.0 - terminals) * q_next
+    def _bootstrap(self, rewards: torch.Tensor, q_next: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
+        return torch.addcmul(rewards, 1.0 - terminals, q_next, value=self.config.gamma)
 
     @torch.no_grad()
     def soft_update(self, tau: float) -> None:
-        """Target <- tau * local + (1 - tau) * target, for both networks, in one fused call each."""
-        for target, local in self._pairs:
-            torch._foreach_lerp_(target, local, tau)
+        """Target <- tau * local + (1 - tau) * target, for the actor and the critic(s), one call each."""
+        self._actor_target_flat.lerp_(self._actor_flat, tau)
+        self._critic_target_flat.lerp_(self._critic_flat, tau)
 
     # --- saving -------------------------------------------------------------------
     def save(self, actor_path: str | os.PathLike, critic_path: str | os.PathLike) -> None:
-        """Write the actor's and the critic's ``state_dict`` (normaliser included), atomically."""
-        atomic_torch_save(self.actor.state_dict(), actor_path)
-        atomic_torch_save(self.critic.state_dict(), critic_path)
+        """Write the actor's ``state_dict`` and every critic's, atomically (normalisers included).
+
+        The critic file holds the critics as one ``torch.nn.ModuleList``'s
+        ``state_dict`` (keys ``0.fcs1.weight``, ..., ``1.fcs1.weight``, ...: one
+        critic, or TD3's two), as SB3's ``ContinuousCritic`` holds its ``n_critics``.
+        """
+        atomic_torch_save(_own_storage(self.actor.state_dict()), actor_path)
+        atomic_torch_save(_own_storage(self.critics.state_dict()), critic_path)
 
     def load(self, actor_path: str | os.PathLike, critic_path: str | os.PathLike | None = None) -> None:
         """Load weights saved by :meth:`save` into the networks and their targets.
@@ -650,12 +657,17 @@ class Agent:
         load_weights(self.actor, actor_path)
         self.actor_target.load_state_dict(self.actor.state_dict())
         if critic_path is not None:
-            load_weights(self.critic, critic_path)
-            self.critic_target.load_state_dict(self.critic.state_dict())
+            load_weights(self.critics, critic_path, f"{len(self.critics)} {type(self.critic).__name__}(s)")
+            self.critic_targets.load_state_dict(self.critics.state_dict())
         # learn() standardises with the actor's statistics for all the networks.
         for net in self._all_networks():
             if net is not self.actor:
                 net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
+
+
+def _own_storage(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """``state`` with each tensor copied out of the flat vector it views, so a file holds just these tensors."""
+    return {k: v.clone() for k, v in state.items()}
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
@@ -680,8 +692,15 @@ def atomic_torch_save(obj: Any, path: str | os.PathLike) -> None:
     atomic_write(path, lambda f: torch.save(obj, f))
 
 
-def load_weights(net: torch.nn.Module, path: str | os.PathLike) -> None:
-    """Load a ``state_dict`` from ``path`` into ``net`` (``weights_only=True``), with clear errors."""
+def load_weights(net: torch.nn.Module, path: str | os.PathLike, name: str | None = None) -> None:
+    """Load a ``state_dict`` from ``path`` into ``net`` (``weights_only=True``), with clear errors.
+
+    Args:
+        net: The module to load into.
+        path: The checkpoint file.
+        name: What ``net`` is, for the errors (default: its class's name).
+    """
+    name = name or type(net).__name__
     path = os.fspath(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"checkpoint {path!r} does not exist")
@@ -692,12 +711,12 @@ def load_weights(net: torch.nn.Module, path: str | os.PathLike) -> None:
     expected = net.state_dict()
     if not isinstance(state, dict) or set(state) != set(expected):
         got = sorted(state) if isinstance(state, dict) else type(state).__name__
-        raise ValueError(f"{path!r} is not a {type(net).__name__} checkpoint: expected keys "
+        raise ValueError(f"{path!r} is not a checkpoint of {name}: expected keys "
                          f"{sorted(expected)}, got {got}")
     for key, value in state.items():
         if not isinstance(value, torch.Tensor) or value.shape != expected[key].shape:
             shape = tuple(value.shape) if isinstance(value, torch.Tensor) else type(value).__name__
-            raise ValueError(f"{path!r} does not fit this {type(net).__name__}: {key} has shape "
+            raise ValueError(f"{path!r} does not fit {name}: {key} has shape "
                              f"{shape}, expected {tuple(expected[key].shape)}")
     net.load_state_dict(state)
 
