@@ -1,38 +1,41 @@
-"""Learner throughput: gradient updates per second of Agent.learn() vs the course template's style.
+"""Learner throughput: gradient updates a second, side by side, and where an update's time goes.
 
-Side by side in one process, at the same batch size and network sizes:
+Times whole learning phases as ``Agent.step`` runs them (a phase's batches
+drawn, relabelled and standardised in one go, then its updates), the
+variants interleaved in one process so that all see the same machine load,
+each keeping its fastest of ``--repeats`` rounds:
 
-- ours: ``ReplayBuffer.sample`` (numpy ring buffer, one gather per batch) + ``Agent.learn``
-  (the batch standardised once, gradients through ``autograd.grad``, ``torch.optim.Adam``
-  with ``fused=True``, a fused soft update);
-- ours with ``LeanAdam``: the same, but each Adam step a direct call of the private
-  ``torch._fused_adam_`` (the same kernel without torch.optim's bookkeeping), as agent.py
-  did before: kept here only to show what the public API costs;
-- ours compiled: the same, each network's forward through ``torch.compile`` (inductor,
-  static shapes), to see whether fusing the small ops beats eager at these sizes;
-- baseline: the course template's way: a deque of namedtuples sampled with
-  ``random.sample`` and stacked sample by sample with ``np.vstack``, full backward
+- ours, the default config (twin critics, goal relabelling) and the ``ddpg``
+  preset (one critic, no relabelling);
+- the same two configs on the agent.py of another checkout (``--baseline
+  PATH``, e.g. a git worktree of an earlier commit), imported beside ours, so
+  that a change of the learner is measured against what it replaced;
+- the course template's style, on the ``ddpg`` preset: a deque of namedtuples
+  sampled with ``random.sample`` and stacked sample by sample, full backward
   passes, and a Python loop over parameters for the soft update;
-- floor: the same update's matrix products alone (the forward and backward
-  GEMMs of both networks, on preallocated tensors), the cost no implementation
-  of this update can avoid;
-- sampling alone, with goal relabelling on half of each batch (``relabel_share``
-  0.5): a learning phase's batches drawn one at a time, or in one go as
-  ``Agent.step`` draws them (``ReplayBuffer.sample_batches``).
+- the floor: the default update's matrix products alone (forward and backward
+  GEMMs of every network, on preallocated tensors), which no implementation of
+  the same maths avoids.
 
-Records its figures in results.json under ``speed/learner``.
+Then it profiles phases of ours with ``torch.profiler`` and prints the top
+ops by self time, with their calls and microseconds per update. Run it
+alone on a quiet machine: under load the per-op times mean nothing.
 
-    python benchmarks/bench_learner.py [--batch 128] [--updates 400] [--repeats 5] [--threads N]
+Records its figures in results.json under ``speed/learner_phases_<N>thread``.
+
+    python benchmarks/bench_learner.py [--baseline /tmp/base] [--threads 1] [--phases 20] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import random
 import sys
 import time
 from collections import deque, namedtuple
+from types import ModuleType
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -48,115 +51,113 @@ S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])
 
 
-class TemplateLearner:
-    """The course template's replay memory and learn step, on our networks."""
+def load_agent_module(tree: str) -> ModuleType:
+    """The ``agent.py`` of the checkout at ``tree``, imported as ``baseline_agent`` (its model.py as ours)."""
+    spec = importlib.util.spec_from_file_location("baseline_agent", os.path.join(tree, "agent.py"))
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
 
-    def __init__(self, cfg: A.DDPGConfig, device: torch.device) -> None:
-        self.cfg, self.device = cfg, device
-        ref = A.Agent(S, ACT, cfg, device)  # same networks and initial weights as ours
+
+def filled_agent(module: ModuleType, cfg_fields: dict, data: tuple) -> object:
+    """An agent of ``module`` with ``cfg_fields``, its buffer holding ``data`` and its normaliser set."""
+    cfg = module.DDPGConfig.for_arms(1, **cfg_fields)
+    agent = module.Agent(S, ACT, cfg, "cpu", relabel=reacher_env.relabel_goals)
+    agent.memory.add(*data)
+    agent.obs_stats.update(data[3])
+    agent._sync_normaliser()
+    return agent
+
+
+def run_phases(agent: object, n: int) -> None:
+    """``n`` learning phases, exactly as ``Agent.step`` runs one (sampling, relabelling, updates)."""
+    cfg = agent.config
+    for _ in range(n):
+        agent.t_step = cfg.learn_every - 1  # the next step is a learning step
+        agent.step(np.zeros(S, np.float32), np.zeros(ACT, np.float32), 0.0, np.zeros(S, np.float32), False)
+
+
+class TemplateLearner:
+    """The course template's replay memory and learn step, on our networks (one critic)."""
+
+    def __init__(self, cfg: A.DDPGConfig, data: tuple) -> None:
+        self.cfg = cfg
+        ref = A.Agent(S, ACT, cfg, "cpu")  # same networks and initial weights as ours
         self.actor, self.actor_target = ref.actor, ref.actor_target
         self.critic, self.critic_target = ref.critic, ref.critic_target
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
         self.memory: deque = deque(maxlen=cfg.buffer_size)
-
-    def add(self, s, a, r, s2, d) -> None:
-        self.memory.append(Experience(s, a, r, s2, d))
+        for i in range(len(data[0])):
+            self.memory.append(Experience(data[0][i], data[1][i], float(data[2][i]), data[3][i], bool(data[4][i])))
 
     def sample(self):
         experiences = random.sample(self.memory, k=self.cfg.batch_size)
-        dev = self.device
-        states = torch.from_numpy(np.vstack([e.state for e in experiences if e is not None])).float().to(dev)
-        actions = torch.from_numpy(np.vstack([e.action for e in experiences if e is not None])).float().to(dev)
-        rewards = torch.from_numpy(np.vstack([e.reward for e in experiences if e is not None])).float().to(dev)
-        next_states = torch.from_numpy(
-            np.vstack([e.next_state for e in experiences if e is not None])).float().to(dev)
-        dones = torch.from_numpy(
-            np.vstack([e.done for e in experiences if e is not None]).astype(np.uint8)).float().to(dev)
+        states = torch.from_numpy(np.vstack([e.state for e in experiences if e is not None])).float()
+        actions = torch.from_numpy(np.vstack([e.action for e in experiences if e is not None])).float()
+        rewards = torch.from_numpy(np.vstack([e.reward for e in experiences if e is not None])).float()
+        next_states = torch.from_numpy(np.vstack([e.next_state for e in experiences if e is not None])).float()
+        dones = torch.from_numpy(np.vstack([e.done for e in experiences if e is not None]).astype(np.uint8)).float()
         return states, actions, rewards, next_states, dones
 
     def learn(self, experiences) -> None:
         states, actions, rewards, next_states, dones = experiences
-        actions_next = self.actor_target(next_states)
-        q_targets_next = self.critic_target(next_states, actions_next)
-        q_targets = rewards + (self.cfg.gamma * q_targets_next * (1 - dones))
-        q_expected = self.critic(states, actions)
-        critic_loss = F.mse_loss(q_expected, q_targets)
+        q_targets = rewards + self.cfg.gamma * self.critic_target(next_states, self.actor_target(next_states)) * (
+            1 - dones)
+        critic_loss = F.mse_loss(self.critic(states, actions), q_targets.detach())
         self.critic_opt.zero_grad()
         critic_loss.backward()
         torch.nn.utils.clip_grad_norm_(self.critic.parameters(), 1)
         self.critic_opt.step()
-        actions_pred = self.actor(states)
-        actor_loss = -self.critic(states, actions_pred).mean()
+        actor_loss = -self.critic(states, self.actor(states)).mean()
         self.actor_opt.zero_grad()
         actor_loss.backward()
         self.actor_opt.step()
-        self.soft_update(self.critic, self.critic_target)
-        self.soft_update(self.actor, self.actor_target)
+        for local, target in ((self.critic, self.critic_target), (self.actor, self.actor_target)):
+            for t, p in zip(target.parameters(), local.parameters(), strict=True):
+                t.data.copy_(self.cfg.tau * p.data + (1.0 - self.cfg.tau) * t.data)
 
-    def soft_update(self, local, target) -> None:
-        tau = self.cfg.tau
-        for target_param, local_param in zip(target.parameters(), local.parameters(), strict=True):
-            target_param.data.copy_(tau * local_param.data + (1.0 - tau) * target_param.data)
-
-
-class LeanAdam:
-    """Adam through the private fused kernel, stepped from ``.grad``; benchmark-only (a private API)."""
-
-    def __init__(self, params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) -> None:
-        self.param_groups = [{"params": list(params)}]
-        self.lr, self.weight_decay = lr, weight_decay
-        self.exp_avgs = [torch.zeros_like(p) for p in params]
-        self.exp_avg_sqs = [torch.zeros_like(p) for p in params]
-        self.steps = [torch.zeros(()) for _ in params]
-
-    @torch.no_grad()
-    def step(self) -> None:
-        params = self.param_groups[0]["params"]
-        torch._foreach_add_(self.steps, 1)
-        torch._fused_adam_(params, [p.grad for p in params], self.exp_avgs, self.exp_avg_sqs, [], self.steps,
-                           lr=self.lr, beta1=0.9, beta2=0.999, weight_decay=self.weight_decay, eps=1e-8,
-                           amsgrad=False, maximize=False, grad_scale=None, found_inf=None)
+    def phases(self, n: int) -> None:
+        for _ in range(n * self.cfg.learn_updates):
+            self.learn(self.sample())
 
 
 def gemm_floor(cfg: A.DDPGConfig, n: int) -> float:
-    """Seconds per update of the update's matrix products alone.
+    """Seconds per update of the update's matrix products alone, for ``cfg``'s networks and critics.
 
-    Forward: target actor and critic on s', critic on (s, a), actor on s and the
-    critic on (s, mu(s)). Backward: the critic's weight and input gradients and
-    the actor's, as autograd would compute them.
+    Forward: the target actor and every target critic on s', every critic on
+    (s, a), the actor on s and the first critic on (s, mu(s)). Backward: every
+    critic's weight and input gradients, then the actor's through the first
+    critic, as autograd computes them.
     """
-    b = cfg.batch_size
+    b, critics = cfg.batch_size, 2 if cfg.twin_critics else 1
     a1, a2 = cfg.actor_units
     c1, c2 = cfg.critic_units
     r = torch.randn
-    x, h_a1, h_a2 = r(b, S), r(b, a1), r(b, a2)
-    h_c1, h_c2 = r(b, c1 + ACT), r(b, c2)
-    wa = [r(a1, S), r(a2, a1), r(ACT, a2)]
-    wc = [r(c1, S), r(c2, c1 + ACT), r(1, c2)]
-    g_a = [r(b, a1), r(b, a2), r(b, ACT)]
-    g_c = [r(b, c1), r(b, c2), r(b, 1)]
+    x, h_a1, h_a2, h_c1, h_c2 = r(b, S), r(b, a1), r(b, a2), r(b, c1 + ACT), r(b, c2)
+    wa, wc = [r(a1, S), r(a2, a1), r(ACT, a2)], [r(c1, S), r(c2, c1 + ACT), r(1, c2)]
+    g_a, g_c = [r(b, a1), r(b, a2), r(b, ACT)], [r(b, c1), r(b, c2), r(b, 1)]
 
     def actor_fwd():
-        torch.mm(x, wa[0].t())
-        torch.mm(h_a1, wa[1].t())
-        torch.mm(h_a2, wa[2].t())
+        torch.mm(x, wa[0].t()); torch.mm(h_a1, wa[1].t()); torch.mm(h_a2, wa[2].t())
 
     def critic_fwd():
-        torch.mm(x, wc[0].t())
-        torch.mm(h_c1, wc[1].t())
-        torch.mm(h_c2, wc[2].t())
+        torch.mm(x, wc[0].t()); torch.mm(h_c1, wc[1].t()); torch.mm(h_c2, wc[2].t())
 
     def once():
-        actor_fwd(); critic_fwd()  # noqa: E702  targets on s'
-        critic_fwd()  # Q(s, a)
-        torch.mm(g_c[2].t(), h_c2); torch.mm(g_c[2], wc[2])  # noqa: E702  critic backward
-        torch.mm(g_c[1].t(), h_c1); torch.mm(g_c[1], wc[1])  # noqa: E702
-        torch.mm(g_c[0].t(), x)
+        actor_fwd()
+        for _ in range(critics):  # targets on s'
+            critic_fwd()
+        for _ in range(critics):  # Q(s, a) and its backward
+            critic_fwd()
+            torch.mm(g_c[2].t(), h_c2); torch.mm(g_c[2], wc[2])
+            torch.mm(g_c[1].t(), h_c1); torch.mm(g_c[1], wc[1])
+            torch.mm(g_c[0].t(), x)
         actor_fwd(); critic_fwd()  # mu(s), Q(s, mu(s))
-        torch.mm(g_c[2], wc[2]); torch.mm(g_c[1], wc[1])  # noqa: E702  dQ/da through the critic
-        torch.mm(g_a[2].t(), h_a2); torch.mm(g_a[2], wa[2])  # noqa: E702  actor backward
-        torch.mm(g_a[1].t(), h_a1); torch.mm(g_a[1], wa[1])  # noqa: E702
+        torch.mm(g_c[2], wc[2]); torch.mm(g_c[1], wc[1])  # dQ/da through the critic
+        torch.mm(g_a[2].t(), h_a2); torch.mm(g_a[2], wa[2])  # the actor's backward
+        torch.mm(g_a[1].t(), h_a1); torch.mm(g_a[1], wa[1])
         torch.mm(g_a[0].t(), x)
 
     for _ in range(20):
@@ -167,120 +168,85 @@ def gemm_floor(cfg: A.DDPGConfig, n: int) -> float:
     return (time.perf_counter() - t0) / n
 
 
+def profile_rows(agent: A.Agent, phases: int, top: int) -> list[dict]:
+    """The top ``top`` ops by self CPU time over ``phases`` learning phases: name, shapes, calls and us per update."""
+    from torch.profiler import ProfilerActivity, profile
+
+    run_phases(agent, 2)
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
+        run_phases(agent, phases)
+    updates = phases * agent.config.learn_updates
+    events = sorted(prof.key_averages(group_by_input_shape=True), key=lambda e: e.self_cpu_time_total, reverse=True)
+    total = sum(e.self_cpu_time_total for e in events)
+    return [{"op": e.key, "shapes": str(e.input_shapes), "calls_per_update": round(e.count / updates, 2),
+             "us_per_update": round(e.self_cpu_time_total / updates, 1),
+             "share": round(e.self_cpu_time_total / total, 3)} for e in events[:top]]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--batch", type=int, default=128)
-    parser.add_argument("--updates", type=int, default=400)
+    parser.add_argument("--baseline", default=None, metavar="PATH",
+                        help="a checkout (e.g. a git worktree) whose agent.py is timed beside ours")
+    parser.add_argument("--phases", type=int, default=20, help="learning phases a round")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--threads", type=int, default=None,
-                        help="torch threads (recorded under speed/learner_<N>thread; default: torch's own, "
-                             "recorded under speed/learner)")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--top", type=int, default=12, help="profile rows to print")
     parser.add_argument("--results", default=os.path.join(os.path.dirname(os.path.dirname(
         os.path.abspath(__file__))), "results.json"))
     args = parser.parse_args()
-    if args.threads is not None:
-        if args.threads < 1:
-            parser.error(f"--threads must be >= 1, got {args.threads}")
-        torch.set_num_threads(args.threads)
-    device = torch.device("cpu")
-    cfg = A.DDPGConfig.for_arms(1, "ddpg", batch_size=args.batch, buffer_size=100_000, seed=0)
+    if min(args.threads, args.phases, args.repeats, args.top) < 1:
+        parser.error("--threads, --phases, --repeats and --top must be >= 1")
+    torch.set_num_threads(args.threads)
+    random.seed(0)
     rng = np.random.default_rng(0)
-    n_fill = 100_000
+    n_fill = 100_000  # a full one-arm buffer
     data = (rng.normal(size=(n_fill, S)).astype(np.float32), rng.uniform(-1, 1, (n_fill, ACT)).astype(np.float32),
             rng.uniform(0, 0.04, n_fill), rng.normal(size=(n_fill, S)).astype(np.float32), np.zeros(n_fill, bool))
-
-    ours = A.Agent(S, ACT, cfg, device)
-    ours.memory.add(*data)
-    lean = A.Agent(S, ACT, cfg, device)
-    lean.memory.add(*data)
-    lean.actor_optimizer = LeanAdam(lean._actor_params, cfg.lr_actor)
-    lean.critic_optimizer = LeanAdam(lean._critic_params, cfg.lr_critic, cfg.weight_decay)
-    compiled = A.Agent(S, ACT, cfg, device)
-    compiled.memory.add(*data)
-    for net in compiled._all_networks():
-        net.from_standardised = torch.compile(net.from_standardised, dynamic=False)
-    t0 = time.perf_counter()
-    for _ in range(3):  # compiles the forward and backward graphs
-        compiled.learn(compiled.memory.sample(cfg.batch_size))
-    compile_seconds = time.perf_counter() - t0
-    base = TemplateLearner(cfg, device)
-    for i in range(n_fill):
-        base.add(data[0][i], data[1][i], float(data[2][i]), data[3][i], bool(data[4][i]))
-    random.seed(0)
-
-    def run_ours():
-        for _ in range(args.updates):
-            ours.learn(ours.memory.sample(cfg.batch_size))
-
-    def run_lean():
-        for _ in range(args.updates):
-            lean.learn(lean.memory.sample(cfg.batch_size))
-
-    def run_compiled():
-        for _ in range(args.updates):
-            compiled.learn(compiled.memory.sample(cfg.batch_size))
-
-    def run_base():
-        for _ in range(args.updates):
-            base.learn(base.sample())
-
-    best = {"ours": 0.0, "lean": 0.0, "compiled": 0.0, "baseline": 0.0}
+    configs = {"default": dict(seed=0), "ddpg": dict(preset="ddpg", seed=0)}
+    variants = {f"ours, {name}": filled_agent(A, fields, data) for name, fields in configs.items()}
+    if args.baseline is not None:
+        base = load_agent_module(args.baseline)
+        variants |= {f"baseline, {name}": filled_agent(base, fields, data) for name, fields in configs.items()}
+    ddpg = A.DDPGConfig.for_arms(1, "ddpg", seed=0)
+    template = TemplateLearner(ddpg, data)
+    timed = {name: (lambda a=a: run_phases(a, args.phases)) for name, a in variants.items()}
+    timed["course template, ddpg"] = lambda: template.phases(args.phases)
+    ms = dict.fromkeys(timed, float("inf"))
+    for fn in timed.values():  # warm-up
+        fn()
     for _ in range(args.repeats):  # interleaved, so all see the same machine load
-        for name, fn in (("ours", run_ours), ("lean", run_lean), ("compiled", run_compiled), ("baseline", run_base)):
+        for name, fn in timed.items():
             t0 = time.perf_counter()
             fn()
-            best[name] = max(best[name], args.updates / (time.perf_counter() - t0))
-    floor = min(gemm_floor(cfg, args.updates) for _ in range(args.repeats))
+            ms[name] = min(ms[name], 1e3 * (time.perf_counter() - t0) / (args.phases * ddpg.learn_updates))
+    default = A.DDPGConfig(seed=0)
+    floor = 1e3 * min(gemm_floor(default, 200) for _ in range(args.repeats))
     print(f"machine: {results.machine_info()}")
-    print(f"batch {cfg.batch_size}, actor {cfg.actor_units}, critic {cfg.critic_units}, "
-          f"best of {args.repeats} x {args.updates} updates")
-    print(f"baseline (course template style) {best['baseline']:8.1f} updates/s "
-          f"{1e3 / best['baseline']:6.2f} ms/update")
-    print(f"ours (Agent.learn + sample)      {best['ours']:8.1f} updates/s {1e3 / best['ours']:6.2f} ms/update"
-          f"   speed-up {best['ours'] / best['baseline']:.2f}x (target 2x)")
-    print(f"ours with LeanAdam (private API) {best['lean']:8.1f} updates/s {1e3 / best['lean']:6.2f} ms/update"
-          f"   {best['lean'] / best['ours']:.3f}x torch.optim.Adam(fused=True)")
-    print(f"ours, networks torch.compile'd  {best['compiled']:8.1f} updates/s "
-          f"{1e3 / best['compiled']:6.2f} ms/update   {best['compiled'] / best['ours']:.3f}x eager "
-          f"(compiling took {compile_seconds:.0f} s)")
-    print(f"matrix products alone (floor)    {1 / floor:8.1f} updates/s {1e3 * floor:6.2f} ms/update"
-          f"   ours is {1e3 / best['ours'] / (1e3 * floor):.2f}x the floor")
+    print(f"batch {default.batch_size}, actor {default.actor_units}, critic {default.critic_units}, "
+          f"{args.threads} thread(s), fastest of {args.repeats} rounds of {args.phases} phases")
+    rows = []
 
-    # Sampling alone, with relabelling: per batch (one numpy relabelling call each) vs a phase in one go.
-    phase, relabel, n_phases = cfg.learn_updates, reacher_env.relabel_goals, 100
-    samplers = {
-        "plain, one batch at a time": lambda: [ours.memory.sample(cfg.batch_size) for _ in range(phase)],
-        "relabelled, one batch at a time": lambda: [ours.memory.sample(cfg.batch_size, relabel, 0.5)
-                                                    for _ in range(phase)],
-        "relabelled, a phase in one go": lambda: ours.memory.sample_batches(phase, cfg.batch_size, relabel, 0.5),
-    }
-    per_batch = dict.fromkeys(samplers, float("inf"))
-    for _ in range(args.repeats):
-        for name, fn in samplers.items():
-            t0 = time.perf_counter()
-            for _ in range(n_phases):
-                fn()
-            per_batch[name] = min(per_batch[name], (time.perf_counter() - t0) / (n_phases * phase))
-    print(f"sampling a batch, learning phases of {phase} batches:")
-    slow = per_batch["relabelled, one batch at a time"]
-    for name, t in per_batch.items():
-        print(f"  {name:32s} {1e6 * t:7.1f} us/batch   {slow / t:.2f}x the per-batch relabelling")
-    ms = {name: round(1e3 / rate, 2) for name, rate in best.items()}
-    rows = [{"what": "ms per update (baseline: the course template's style)", "ours": ms["ours"],
-             "baseline": ms["baseline"], "ratio": round(ms["baseline"] / ms["ours"], 2)},
-            {"what": "ms per update (baseline: ours with the private fused Adam)", "ours": ms["ours"],
-             "baseline": ms["lean"], "ratio": round(ms["lean"] / ms["ours"], 3)},
-            {"what": "ms per update (baseline: ours with each network torch.compile'd)", "ours": ms["ours"],
-             "baseline": ms["compiled"], "ratio": round(ms["compiled"] / ms["ours"], 2)},
-            {"what": "ms per update (baseline: the matrix products alone, a floor)", "ours": ms["ours"],
-             "baseline": round(1e3 * floor, 2), "ratio": round(1e3 * floor / ms["ours"], 2)},
-            {"what": "us per relabelled batch, a phase in one go (baseline: one at a time)",
-             "ours": round(1e6 * per_batch["relabelled, a phase in one go"], 1), "baseline": round(1e6 * slow, 1),
-             "ratio": round(slow / per_batch["relabelled, a phase in one go"], 2)}]
-    key = "speed/learner" if args.threads is None else f"speed/learner_{args.threads}thread"
-    results.save_result(args.results, key, {"rows": rows, "batch": args.batch, "updates": args.updates,
-                                                        "repeats": args.repeats, "threads": torch.get_num_threads(),
-                                                        **results.provenance()})
+    def row(what: str, ours: float, baseline: float) -> None:
+        rows.append({"what": what, "ours_ms": round(ours, 3), "baseline_ms": round(baseline, 3),
+                     "speedup": round(baseline / ours, 2)})
+        print(f"  {what:62s} {ours:6.3f} ms vs {baseline:6.3f} ms: {baseline / ours:5.2f}x")
+
+    for name in configs:
+        if f"baseline, {name}" in ms:
+            row(f"{name}: ours vs the baseline checkout", ms[f"ours, {name}"], ms[f"baseline, {name}"])
+    row("ddpg: ours vs the course template's style", ms["ours, ddpg"], ms["course template, ddpg"])
+    print(f"  the default's matrix products alone (floor)                    {floor:6.3f} ms: "
+          f"ours is {ms['ours, default'] / floor:.2f}x the floor")
+    top = profile_rows(variants["ours, default"], max(5, args.phases // 2), args.top)
+    print("profile of the default's learning phases (torch.profiler, self CPU time; the profiler adds its own):")
+    print(f"  {'op':28s} {'calls/update':>12s} {'us/update':>10s} {'share':>6s}  input shapes")
+    for r in top:
+        print(f"  {r['op']:28s} {r['calls_per_update']:12.2f} {r['us_per_update']:10.1f} {r['share']:6.1%}  "
+              f"{r['shapes'][:70]}")
+    results.save_result(args.results, f"speed/learner_phases_{args.threads}thread", {
+        "rows": rows, "ms_per_update": {k: round(v, 3) for k, v in ms.items()}, "floor_ms": round(floor, 3),
+        "profile": top, "baseline": args.baseline and results.git_commit(args.baseline),
+        "phases": args.phases, "repeats": args.repeats, "threads": args.threads, **results.provenance()})
 
 
 if __name__ == "__main__":

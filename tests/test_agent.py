@@ -38,9 +38,8 @@ def test_config_table_lists_every_field_with_its_doc():
 
 @pytest.mark.parametrize("bad", [dict(batch_size=0), dict(gamma=1.5), dict(tau=-0.1), dict(lr_actor=0),
                                  dict(buffer_size=10, batch_size=20), dict(learn_every=1.5),
-                                 dict(relabel_share=1.5), dict(relabel_share=-0.1),
-                                 dict(relabel_share=0.5, n_step=3), dict(relabel_achieved=1.5),
-                                 dict(policy_delay=0), dict(target_noise=-0.1), dict(n_step=3)])
+                                 dict(relabel_share=1.5), dict(relabel_share=-0.1), dict(relabel_achieved=1.5),
+                                 dict(policy_delay=0), dict(target_noise=-0.1)])
 def test_config_rejects_bad_values(bad):
     with pytest.raises(ValueError):
         A.DDPGConfig(**bad)
@@ -72,13 +71,12 @@ def test_buffer_sample_shapes_dtypes_and_seeding():
     bufs = [A.ReplayBuffer(33, 4, 1000, seed=7) for _ in range(2)]
     for buf in bufs:
         fill(buf, 500, np.random.default_rng(0))
-    s, a, r, s2, d, h = bufs[0].sample(64)
+    s, a, r, s2, d = bufs[0].sample(64)
     assert s.shape == (64, 33) and a.shape == (64, 4) and r.shape == (64, 1)
-    assert s2.shape == (64, 33) and d.shape == (64, 1) and h.shape == (64, 1)
-    assert all(t.dtype == torch.float32 for t in (s, a, r, s2, d, h))
-    assert torch.all(h == 1)
+    assert s2.shape == (64, 33) and d.shape == (64, 1)
+    assert all(t.dtype == torch.float32 for t in (s, a, r, s2, d))
     again = bufs[1].sample(64)
-    assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d, h), again, strict=True))
+    assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d), again, strict=True))
     other = A.ReplayBuffer(33, 4, 1000, seed=8)
     fill(other, 500, rng)
     assert not torch.equal(other.sample(64)[0], s)
@@ -99,13 +97,13 @@ def test_buffer_relabels_a_share_of_each_sample_and_keeps_what_it_stores():
     for buf in bufs:
         fill(buf, 500, np.random.default_rng(0))
     stored = bufs[0]._table.copy()
-    s, a, r, s2, d, h = bufs[0].sample(64, relabel, share=0.25)
+    s, a, r, s2, d = bufs[0].sample(64, relabel, share=0.25)
     assert calls == [16]
     assert torch.all(s[:16, 0] == -1) and torch.all(s2[:16, 0] == -2) and torch.all(r[:16] >= 5)
     assert not torch.any(s[16:, 0] == -1) and torch.all(r[16:] < 5)
     assert np.array_equal(bufs[0]._table, stored), "the stored transitions are untouched"
     again = bufs[1].sample(64, relabel, share=0.25)
-    assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d, h), again, strict=True))
+    assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d), again, strict=True))
     bufs[1].sample(64, relabel, share=0.0)
     assert calls == [16, 16], "share 0 relabels nothing"
 
@@ -116,8 +114,8 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
         fill(buf, 700, np.random.default_rng(1))
     phase = bufs[0].sample_batches(5, 32)
     singles = [bufs[1].sample(32) for _ in range(5)]
-    assert len(phase) == 5
-    for batch, single in zip(phase, singles, strict=True):
+    assert phase.states.shape == (5, 32, 33) and phase.terminals.shape == (5, 32, 1)
+    for batch, single in zip(zip(*phase, strict=True), singles, strict=True):
         assert all(torch.equal(x, y) for x, y in zip(batch, single, strict=True))
     calls = []
 
@@ -130,7 +128,7 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
     assert calls == [(80, 33)], "one call for the whole phase"
     with pytest.raises(ValueError, match=r"share must be in \[0, 1\]"):
         bufs[2].sample_batches(2, 32, relabel, share=1.5)
-    for batch, single in zip(relabelled, singles, strict=True):
+    for batch, single in zip(zip(*relabelled, strict=True), singles, strict=True):
         s, a, r, s2 = batch[:4]
         assert torch.all(s[:16, 1] == 99) and torch.all(s2[:16, 1] == 99) and torch.all(r[:16] == 7)
         assert torch.equal(s[16:], single[0][16:]) and torch.equal(r[16:], single[2][16:])
@@ -230,48 +228,76 @@ def test_learn_lowers_critic_loss_on_fixed_batch():
     assert float(last) < float(first)
 
 
-def test_learn_is_the_textbook_ddpg_update():
-    """learn()'s gradients are those of DDPG written plainly, with backward() and clip_grad_norm_.
+class PlainTD3:
+    """DDPG/TD3's update written plainly, as a reference: separate modules, backward(), stock Adam and clipping.
 
-    (Gradients, not the weights after Adam: Adam's first step moves every weight
-    by +-lr whatever the gradient's size, so rounding noise in a near-zero
-    gradient would flip the sign of a whole step.)
+    Its networks start as copies of ``agent``'s; it shares none of the agent's
+    flat vectors, fused calls or pre-standardised batches.
     """
-    cfg = DDPG(seed=4, critic_grad_clip=0.01)  # a clip that bites
-    agent, ref = A.Agent(33, 4, cfg), A.Agent(33, 4, cfg)
-    seen_states = np.random.default_rng(1).normal(2.0, 3.0, (500, 33))
-    for a in (agent, ref):
-        a.obs_stats.update(seen_states)
-        a._sync_normaliser()
+
+    def __init__(self, agent: A.Agent) -> None:
+        self.cfg = agent.config
+        self.actor, self.actor_target = copy.deepcopy(agent.actor), copy.deepcopy(agent.actor_target)
+        self.critics = [copy.deepcopy(c) for c in agent.critics]
+        self.critic_targets = [copy.deepcopy(c) for c in agent.critic_targets]
+        for net in (self.actor, self.actor_target, *self.critics, *self.critic_targets):
+            for p in net.parameters():
+                p.data = p.data.clone()  # out of the agent's flat vectors
+        self.critic_params = [p for c in self.critics for p in c.parameters()]
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.lr_actor)
+        self.critic_opt = torch.optim.Adam(self.critic_params, lr=self.cfg.lr_critic, weight_decay=self.cfg.weight_decay)
+        self.updates = 0
+
+    def learn(self, batch) -> None:
+        s, a, r, s2, term = batch
+        cfg = self.cfg
+        with torch.no_grad():
+            a2 = self.actor_target(s2)
+            q2 = torch.min(torch.cat([c(s2, a2) for c in self.critic_targets], dim=1), dim=1, keepdim=True).values
+            y = r + cfg.gamma * (1 - term) * q2
+        loss = sum(torch.nn.functional.mse_loss(c(s, a), y) for c in self.critics)
+        self.critic_opt.zero_grad()
+        loss.backward()
+        if cfg.critic_grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.critic_params, cfg.critic_grad_clip)
+        self.critic_opt.step()
+        self.updates += 1
+        if self.updates % cfg.policy_delay:
+            return
+        self.actor_opt.zero_grad()
+        (-self.critics[0](s, self.actor(s)).mean()).backward()
+        self.actor_opt.step()
+        with torch.no_grad():
+            for net, target in ((self.actor, self.actor_target), *zip(self.critics, self.critic_targets)):
+                for p, t in zip(net.parameters(), target.parameters(), strict=True):
+                    t.mul_(1 - cfg.tau).add_(cfg.tau * p)
+
+
+@pytest.mark.parametrize("fields", [dict(), dict(twin_critics=False, relabel_share=0.0, policy_delay=2)])
+def test_learn_matches_a_plain_reference_after_one_update_and_fifty(fields):
+    """Agent.learn (flat vectors, fused calls, one standardisation) computes what a plain TD3/DDPG update does."""
+    cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05, **fields)  # a clip that bites
+    agent = A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)
+    agent.obs_stats.update(np.random.default_rng(1).normal(2.0, 3.0, (500, 33)))
+    agent._sync_normaliser()
+    ref = PlainTD3(agent)
     fill(agent.memory, 1000, np.random.default_rng(0))
-    batch = agent.memory.sample(128)
-    seen = {}
-    for name in ("critic", "actor"):
-        opt = getattr(agent, f"{name}_optimizer")  # what the optimiser steps with, after clipping
-        grads_now = lambda opt=opt: [p.grad.clone() for p in opt.param_groups[0]["params"]]  # noqa: E731
-        opt.step = lambda name=name, step=opt.step, now=grads_now: (seen.setdefault(name, now()), step())
-    agent.learn(batch)
-    s, a, r, s2, term, _ = batch
-    with torch.no_grad():
-        y = r + cfg.gamma * (1 - term) * ref.critic_target(s2, ref.actor_target(s2))
-    torch.nn.functional.mse_loss(ref.critic(s, a), y).backward()
-    norm = torch.nn.utils.clip_grad_norm_(ref.critic.parameters(), cfg.critic_grad_clip)
-    assert norm > cfg.critic_grad_clip
-    for g, p in zip(seen["critic"], ref.critic.parameters(), strict=True):
-        assert torch.allclose(g, p.grad, rtol=1e-4, atol=1e-9)
-    torch.optim.Adam(ref.critic.parameters(), lr=cfg.lr_critic).step()  # the actor follows the updated critic
-    torch.testing.assert_close(dict(agent.critic.named_parameters()), dict(ref.critic.named_parameters()),
-                               rtol=0, atol=2.5 * cfg.lr_critic)
-    ref.critic.load_state_dict(agent.critic.state_dict())
-    (-ref.critic(s, ref.actor(s)).mean()).backward()
-    for g, p in zip(seen["actor"], ref.actor.parameters(), strict=True):
-        assert torch.allclose(g, p.grad, rtol=1e-4, atol=1e-9)
-    # Both targets moved tau of the way toward the updated networks.
-    fresh = A.Agent(33, 4, cfg)
-    for net in ("actor", "critic"):
-        for t, t0, p in zip(getattr(agent, f"{net}_target").parameters(), getattr(fresh, f"{net}_target").parameters(),
-                            getattr(agent, net).parameters(), strict=True):
-            assert torch.allclose(t, t0 + cfg.tau * (p - t0), atol=1e-7)
+    networks = lambda who: [who.actor, who.actor_target, *who.critics, *who.critic_targets]  # noqa: E731
+    moved = 0.0
+    for n in range(1, 51):
+        batch = agent.memory.sample(128)
+        agent.learn(batch)
+        ref.learn(batch)
+        if n in (1, 50):
+            for ours, theirs in zip(networks(agent), networks(ref), strict=True):
+                # Adam moves a weight by about lr a step whatever its gradient's size, so a near-zero
+                # gradient's rounding can flip one step: the tolerance is a few steps of lr.
+                torch.testing.assert_close(ours.state_dict(), theirs.state_dict(), rtol=0, atol=3 * cfg.lr_critic)
+    for ours, fresh in zip(networks(agent), networks(A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)),
+                           strict=True):
+        moved = max(moved, max((p - q).abs().max().item() for p, q in zip(ours.parameters(), fresh.parameters(),
+                                                                            strict=True)))
+    assert moved > 30 * cfg.lr_critic  # fifty updates moved the weights well past the tolerance
 
 
 def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
@@ -363,30 +389,6 @@ def test_terminal_cuts_bootstrap_truncation_does_not():
     assert len(agent.memory) == 40 and not agent.memory.terminals.any()
 
 
-def test_n_step_returns_sum_discounted_rewards_and_stop_at_terminals():
-    cfg = DDPG(seed=0, n_step=3, gamma=0.5, warmup=10_000, actor_units=(8, 8), critic_units=(8, 8))
-    agent = A.Agent(1, 1, cfg, num_arms=2)
-    z = np.zeros((2, 1))
-    # Arm 0 earns 1, 2, 4, 8; arm 1 earns 1, 1, then its episode terminates at step 2.
-    rewards = [np.array([1.0, 1.0]), np.array([2.0, 1.0]), np.array([4.0, 5.0]), np.array([8.0, 5.0])]
-    terms = [np.array([False, False]), np.array([False, True]), np.zeros(2, bool), np.zeros(2, bool)]
-    for t, (r, d) in enumerate(zip(rewards, terms, strict=True)):
-        agent.step(z + t, z, r, z + t + 1, d)
-    mem = agent.memory
-    assert len(mem) == 4  # two steps of two arms have full windows
-    assert mem.rewards[0, 0] == pytest.approx(1 + 0.5 * 2 + 0.25 * 4)
-    assert mem.next_states[0, 0] == 3 and mem.horizons[0, 0] == 3 and mem.terminals[0, 0] == 0
-    assert mem.rewards[1, 0] == pytest.approx(1 + 0.5 * 1)  # cut at its terminal
-    assert mem.next_states[1, 0] == 2 and mem.horizons[1, 0] == 2 and mem.terminals[1, 0] == 1
-    agent.reset()  # episode end: the shorter windows left are stored too
-    assert len(mem) == 8
-    assert mem.rewards[6, 0] == pytest.approx(8.0) and mem.horizons[6, 0] == 1
-    target = agent.td_target(torch.zeros(2, 1), torch.zeros(2, 1), torch.zeros(2, 1),
-                             torch.tensor([[1.0], [3.0]]))
-    q = agent.critic_target(torch.zeros(2, 1), agent.actor_target(torch.zeros(2, 1)))
-    assert torch.allclose(target, torch.cat([0.5 * q[:1], 0.125 * q[1:]]))
-
-
 def test_act_shapes_noise_and_range():
     agent = A.Agent(33, 4, DDPG(seed=0))
     s = np.random.default_rng(0).normal(size=33).astype(np.float32)
@@ -399,6 +401,40 @@ def test_act_shapes_noise_and_range():
 
 
 # --- saving and loading -----------------------------------------------------------
+def assert_same_networks(a: A.Agent, b: A.Agent) -> None:
+    """Every network of ``a`` (actor, critics, their targets) equals ``b``'s, tensor for tensor."""
+    nets = lambda agent: [agent.actor, agent.actor_target, *agent.critics, *agent.critic_targets]  # noqa: E731
+    assert len(nets(a)) == len(nets(b))
+    for x, y in zip(nets(a), nets(b), strict=True):
+        sx, sy = x.state_dict(), y.state_dict()
+        assert sx.keys() == sy.keys() and all(torch.equal(sx[k], sy[k]) for k in sx)
+
+
+def test_save_then_load_restores_every_learning_network(tmp_path):
+    """Both critics of TD3 are saved, not only the first; their targets start from them again."""
+    cfg = A.DDPGConfig(seed=0, relabel_share=0.0)
+    assert cfg.twin_critics
+    agent = A.Agent(33, 4, cfg)
+    fill(agent.memory, 1000, np.random.default_rng(0))
+    agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
+    agent._sync_normaliser()
+    for _ in range(5):
+        agent.learn(agent.memory.sample(64))
+    agent.soft_update(1.0)  # the targets equal their networks, as load() leaves them
+    agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
+    fresh = A.Agent(33, 4, A.DDPGConfig(seed=1, relabel_share=0.0))
+    fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
+    assert_same_networks(fresh, agent)
+    # The loaded weights are the ones learn() steps (loading kept them in the optimisers' flat vectors).
+    before = copy.deepcopy(fresh.critic2.state_dict())
+    fill(fresh.memory, 200, np.random.default_rng(2))
+    fresh.learn(fresh.memory.sample(64))
+    assert not torch.equal(before["fc2.weight"], fresh.critic2.fc2.weight)
+    one = A.Agent(33, 4, A.DDPGConfig(seed=0, relabel_share=0.0, twin_critics=False))
+    with pytest.raises(ValueError, match=r"c.pth.*not a checkpoint of 1 Critic\(s\).*expected keys"):
+        one.load(tmp_path / "a.pth", tmp_path / "c.pth")
+
+
 def test_save_load_same_actions(tmp_path):
     agent = A.Agent(33, 4, DDPG(seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
@@ -429,10 +465,10 @@ def test_bad_checkpoints_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="junk.pth.*not a PyTorch checkpoint"):
         agent.load(junk)
     torch.save(agent.critic.state_dict(), tmp_path / "critic.pth")
-    with pytest.raises(ValueError, match="critic.pth.*not a Actor checkpoint.*expected keys"):
+    with pytest.raises(ValueError, match="critic.pth.*not a checkpoint of Actor.*expected keys"):
         agent.load(tmp_path / "critic.pth")
     torch.save(Actor(33, 4, 0, fc1_units=64).state_dict(), tmp_path / "small.pth")
-    with pytest.raises(ValueError, match=r"small.pth.*fc1.weight has shape \(64, 33\), expected \(256, 33\)"):
+    with pytest.raises(ValueError, match=r"small.pth' does not fit Actor.*fc1.weight has shape \(64, 33\), expected \(256, 33\)"):
         agent.load(tmp_path / "small.pth")
 
 
@@ -536,11 +572,11 @@ def test_many_arm_default_trains_saves_and_loads(tmp_path):
     assert result.checkpoint_episode in (1, 2)
     # Learning phases every 10 steps from step 30, when the buffer (3 rows a step) first holds warmup's 64.
     assert len(result.scores) == 2 and agent.updates == len(range(30, 81, 10)) * cfg.learn_updates
-    loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
-    loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
-    states = torch.zeros(3, 33)
-    assert not torch.equal(loaded.actor(states), A.Agent(33, 4, cfg, num_arms=3,
-                                                         relabel=reacher_env.relabel_goals).actor(states))
+    if result.checkpoint_episode == 2:  # the last weights were kept: the files hold the agent's networks now
+        loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+        loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
+        for ours, saved in ((agent.actor, loaded.actor), *zip(agent.critics, loaded.critics, strict=True)):
+            assert all(torch.equal(v, saved.state_dict()[k]) for k, v in ours.state_dict().items())
 
 
 @pytest.mark.slow
