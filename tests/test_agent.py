@@ -245,7 +245,8 @@ class PlainTD3:
                 p.data = p.data.clone()  # out of the agent's flat vectors
         self.critic_params = [p for c in self.critics for p in c.parameters()]
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.lr_actor)
-        self.critic_opt = torch.optim.Adam(self.critic_params, lr=self.cfg.lr_critic, weight_decay=self.cfg.weight_decay)
+        self.critic_opt = torch.optim.Adam(self.critic_params, lr=self.cfg.lr_critic,
+                                           weight_decay=self.cfg.weight_decay)
         self.updates = 0
 
     def learn(self, batch) -> None:
@@ -268,7 +269,7 @@ class PlainTD3:
         (-self.critics[0](s, self.actor(s)).mean()).backward()
         self.actor_opt.step()
         with torch.no_grad():
-            for net, target in ((self.actor, self.actor_target), *zip(self.critics, self.critic_targets)):
+            for net, target in ((self.actor, self.actor_target), *zip(self.critics, self.critic_targets, strict=True)):
                 for p, t in zip(net.parameters(), target.parameters(), strict=True):
                     t.mul_(1 - cfg.tau).add_(cfg.tau * p)
 
@@ -468,7 +469,8 @@ def test_bad_checkpoints_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="critic.pth.*not a checkpoint of Actor.*expected keys"):
         agent.load(tmp_path / "critic.pth")
     torch.save(Actor(33, 4, 0, fc1_units=64).state_dict(), tmp_path / "small.pth")
-    with pytest.raises(ValueError, match=r"small.pth' does not fit Actor.*fc1.weight has shape \(64, 33\), expected \(256, 33\)"):
+    with pytest.raises(ValueError, match=r"small.pth' does not fit Actor.*fc1.weight has shape \(64, 33\), "
+                                         r"expected \(256, 33\)"):
         agent.load(tmp_path / "small.pth")
 
 
