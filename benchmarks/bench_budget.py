@@ -1,10 +1,11 @@
 """What a training episode costs, per configuration, and how many episodes the minutes targets afford.
 
-Issue 11 asks for a median run of at most 8 minutes on one arm and 3 on
-twenty. This times whole training episodes (env steps, acting, storing and
-the learning phases, as ``agent.train`` runs them) of the default and of
-cheaper variants: smaller networks and batches, fewer updates, and no
-learning at all (the floor set by the env and the actor alone). The variants
+The targets (:data:`TARGET_MINUTES`) are the median minutes to solve that
+the project aims at on a 2-core machine. This times whole training episodes
+(env steps, acting, storing and the learning phases, as ``agent.train`` runs
+them) of the default and of other schedules and sizes: the previous default,
+fewer and larger batches, smaller networks, and no learning at all (the
+floor set by the env and the actor alone). The variants
 run in turns, one episode each a round, so all see the same machine load; the
 first round is not timed (learning starts in it), and each variant keeps its
 fastest episode of the timed rounds. It prints each variant's seconds an
@@ -37,21 +38,20 @@ import agent as A  # noqa: E402
 import reacher_env  # noqa: E402
 import results  # noqa: E402
 
-TARGET_MINUTES = {1: 8.0, 20: 3.0}
-"""Issue 11's median minutes of training: one arm, twenty arms."""
+TARGET_MINUTES = {1: 6.0, 20: 4.0}
+"""The median minutes to solve aimed at, on a 2-core machine: one arm, twenty arms."""
 SMALL, TINY = dict(actor_units=(128, 64), critic_units=(128, 64)), dict(actor_units=(64, 64), critic_units=(64, 64))
 VARIANTS: dict[str, dict[str, Any]] = {
     "the default": {},
-    "batch 64": dict(batch_size=64),
-    "networks 128/64": SMALL,
-    "networks 128/64, batch 64": dict(SMALL, batch_size=64),
-    "networks 64/64, batch 32": dict(TINY, batch_size=32),
-    "10 updates every 10 steps": dict(learn_updates=10),
-    "networks 128/64, batch 64, 10 updates every 10 steps": dict(SMALL, batch_size=64, learn_updates=10),
-    "5 updates every 10 steps, batch 256": dict(learn_updates=5, batch_size=256),
+    "15 updates of batch 128 every 10 steps": dict(learn_updates=15, batch_size=128),
+    "5 updates of batch 256 every 10 steps": dict(learn_updates=5, batch_size=256),
+    "5 updates of batch 256 every 10 steps, networks 128/64": dict(SMALL, learn_updates=5, batch_size=256),
+    "15 updates of batch 128 every 10 steps, networks 128/64": dict(SMALL, learn_updates=15, batch_size=128),
+    "15 updates of batch 32 every 10 steps, networks 64/64": dict(TINY, learn_updates=15, batch_size=32),
     "no learning (env, acting, storing)": dict(warmup=10**9),
 }
-"""Each variant's ``DDPGConfig`` fields over the arm count's default (``DDPGConfig.for_arms``)."""
+"""Each variant's ``DDPGConfig`` fields over the arm count's default (``DDPGConfig.for_arms``): schedules
+named in full, so that a change of the default leaves their meaning as it was."""
 
 
 def affordable(seconds: float, minutes: float) -> int:

@@ -29,6 +29,7 @@ Records its figures in results.json under ``speed/learner_phases_<N>thread``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import os
 import random
@@ -60,9 +61,14 @@ def load_agent_module(tree: str) -> ModuleType:
     return module
 
 
-def filled_agent(module: ModuleType, cfg_fields: dict, data: tuple) -> object:
-    """An agent of ``module`` with ``cfg_fields``, its buffer holding ``data`` and its normaliser set."""
-    cfg = module.DDPGConfig.for_arms(1, **cfg_fields)
+def filled_agent(module: ModuleType, cfg: A.DDPGConfig, data: tuple) -> object:
+    """An agent of ``module`` with ``cfg``'s settings, its buffer holding ``data`` and its normaliser set.
+
+    ``cfg`` is one of ours; ``module``'s config takes every field it shares with it, so that an older
+    agent.py runs the same maths on the same schedule.
+    """
+    known = {f.name for f in dataclasses.fields(module.DDPGConfig)}
+    cfg = module.DDPGConfig(**{k: v for k, v in dataclasses.asdict(cfg).items() if k in known})
     agent = module.Agent(S, ACT, cfg, "cpu", relabel=reacher_env.relabel_goals)
     agent.memory.add(*data)
     agent.obs_stats.update(data[3])
@@ -202,12 +208,12 @@ def main() -> None:
     n_fill = 100_000  # a full one-arm buffer
     data = (rng.normal(size=(n_fill, S)).astype(np.float32), rng.uniform(-1, 1, (n_fill, ACT)).astype(np.float32),
             rng.uniform(0, 0.04, n_fill), rng.normal(size=(n_fill, S)).astype(np.float32), np.zeros(n_fill, bool))
-    configs = {"default": dict(seed=0), "ddpg": dict(preset="ddpg", seed=0)}
-    variants = {f"ours, {name}": filled_agent(A, fields, data) for name, fields in configs.items()}
+    configs = {name: A.DDPGConfig.for_arms(1, name, seed=0) for name in ("default", "ddpg")}
+    variants = {f"ours, {name}": filled_agent(A, cfg, data) for name, cfg in configs.items()}
     if args.baseline is not None:
         base = load_agent_module(args.baseline)
-        variants |= {f"baseline, {name}": filled_agent(base, fields, data) for name, fields in configs.items()}
-    ddpg = A.DDPGConfig.for_arms(1, "ddpg", seed=0)
+        variants |= {f"baseline, {name}": filled_agent(base, cfg, data) for name, cfg in configs.items()}
+    ddpg = configs["ddpg"]
     template = TemplateLearner(ddpg, data)
     timed = {name: (lambda a=a: run_phases(a, args.phases)) for name, a in variants.items()}
     timed["course template, ddpg"] = lambda: template.phases(args.phases)
@@ -218,25 +224,29 @@ def main() -> None:
         for name, fn in timed.items():
             t0 = time.perf_counter()
             fn()
-            ms[name] = min(ms[name], 1e3 * (time.perf_counter() - t0) / (args.phases * ddpg.learn_updates))
-    default = A.DDPGConfig(seed=0)
-    floor = 1e3 * min(gemm_floor(default, 200) for _ in range(args.repeats))
+            updates = args.phases * (ddpg if name.endswith("ddpg") else configs["default"]).learn_updates
+            ms[name] = min(ms[name], 1e3 * (time.perf_counter() - t0) / updates)
+    default = configs["default"]
+    floor = 1e3 * min(gemm_floor(default, 100) for _ in range(args.repeats))
     print(f"machine: {results.machine_info()}")
-    print(f"batch {default.batch_size}, actor {default.actor_units}, critic {default.critic_units}, "
-          f"{args.threads} thread(s), fastest of {args.repeats} rounds of {args.phases} phases")
+    for name, cfg in configs.items():
+        print(f"{name} config: {cfg.learn_updates} updates of batch {cfg.batch_size} every {cfg.learn_every} steps, "
+              f"actor {cfg.actor_units}, critic {cfg.critic_units}, twin critics {cfg.twin_critics}")
+    print(f"{args.threads} thread(s), fastest of {args.repeats} rounds of {args.phases} phases")
     rows = []
 
     def row(what: str, ours: float, baseline: float) -> None:
-        rows.append({"what": what, "ours_ms": round(ours, 3), "baseline_ms": round(baseline, 3),
-                     "speedup": round(baseline / ours, 2)})
-        print(f"  {what:62s} {ours:6.3f} ms vs {baseline:6.3f} ms: {baseline / ours:5.2f}x")
+        rows.append({"what": what, "ours": round(ours, 3), "baseline": round(baseline, 3),
+                     "ratio": round(baseline / ours, 2)})  # ms an update; ratio: the baseline's time over ours
+        print(f"  {what:75s} {ours:6.3f} vs {baseline:6.3f}: {baseline / ours:5.2f}x")
 
     for name in configs:
         if f"baseline, {name}" in ms:
-            row(f"{name}: ours vs the baseline checkout", ms[f"ours, {name}"], ms[f"baseline, {name}"])
-    row("ddpg: ours vs the course template's style", ms["ours, ddpg"], ms["course template, ddpg"])
-    print(f"  the default's matrix products alone (floor)                    {floor:6.3f} ms: "
-          f"ours is {ms['ours, default'] / floor:.2f}x the floor")
+            row(f"ms an update, {name} config (baseline: the baseline checkout)", ms[f"ours, {name}"],
+                ms[f"baseline, {name}"])
+    row("ms an update, ddpg config (baseline: the course template's style)", ms["ours, ddpg"],
+        ms["course template, ddpg"])
+    row("ms an update, default config (baseline: its matrix products alone, a floor)", ms["ours, default"], floor)
     top = profile_rows(variants["ours, default"], max(5, args.phases // 2), args.top)
     print("profile of the default's learning phases (torch.profiler, self CPU time; the profiler adds its own):")
     print(f"  {'op':28s} {'calls/update':>12s} {'us/update':>10s} {'share':>6s}  input shapes")

@@ -1,10 +1,14 @@
-"""Report.md's tables, generated from results.json.
+"""Report.md's tables and its sentences with figures, generated from results.json.
 
-Each table sits in Report.md between ``<!-- table: NAME -->`` and
-``<!-- /table -->``; ``tests/test_product.py`` checks that every such block
-equals what this script prints for it now. After new runs:
+Each generated block sits in Report.md between ``<!-- table: NAME -->`` (or
+``<!-- text: NAME -->``) and ``<!-- /table -->`` (``<!-- /text -->``);
+``tests/test_product.py`` checks that every such block equals what this
+script makes for it now, so no figure in the report is typed in. The
+configurations the report compares are :data:`ROWS`: each names its runs'
+keys and the config they trained with, which the tests check against what
+each run recorded. After new runs:
 
-    python benchmarks/report_tables.py            # print every table
+    python benchmarks/report_tables.py            # print every block
     python benchmarks/report_tables.py --write    # rewrite the blocks in Report.md
 """
 
@@ -13,22 +17,28 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import os
 import re
 import sys
 from collections import Counter
 from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path[:0] = [os.path.dirname(os.path.abspath(__file__)), os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
 
-from sweep import find_entry, load_entries, run_keys, summarise, summary_row, trailing_means  # noqa: E402
+from sweep import _fmt, find_entry, load_entries, run_keys, summarise, summary_row, trailing_means  # noqa: E402
+
+import agent  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
 REPORT = os.path.join(ROOT, "Report.md")
-BLOCK = re.compile(r"(<!-- table: (\S+) -->\n)(.*?)(<!-- /table -->)", re.S)
+BLOCK = re.compile(r"(<!-- (table|text): (\S+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
+
 
 def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
     """The keys (``.../seed<N>``) of ``keys`` whose seed is one of ``seeds``."""
@@ -36,62 +46,108 @@ def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
     return [k for k in keys if int(k.rsplit("/seed", 1)[1]) in wanted]
 
 
-# The configurations the report compares: (row name, results keys of its runs).
-# One arm's default has twin critics since they solved every seed they ran as a probe (tuning/1arm_twin,
-# twin_critics=True given by --set, the code's default since): seeds 10, 2, 1, 9, 0, 3-7 on the AMD EPYC of
-# earlier sessions, in that order, then seed 8 and seeds 11-13 on an Intel Xeon.
-FINAL_1ARM = ("default, one arm", run_keys("tuning", 1, "_twin", list(range(10))))
-# More seeds of the one-arm default: 10, where the previous default stalled, then 11-13 (a check, not tuning).
-FURTHER_1ARM = ("default, one arm, seeds run after", run_keys("tuning", 1, "_twin", [10, 11, 12, 13]))
-# The one-arm default before twin critics, on the AMD EPYC of earlier sessions. Its seeds 2 and 4 ran first as a
-# probe, with the same settings given by --set (tuning/1arm_relabel0.8_achieved0.5).
-PREVIOUS_1ARM = (run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])  # seeds 0-13
-                 + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]))
-# Twenty arms: the default (TD3's tricks on, DDPGConfig.for_arms) ran first as a probe (tuning/20arm_td3, its
-# settings by --set); tests/test_product.py checks that every run these two rows quote trained with today's default.
-FINAL_20ARM = ("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))))
-DDPG_1ARM = run_keys("tuning", 1, "_ddpg", list(range(5)))  # one arm, every addition off (the `ddpg` preset)
-# One arm's default with its additions taken away, one or more at a time, on seeds 0-4.
+@dataclass
+class Row:
+    """A configuration the report compares: its runs, and the config they trained with."""
+
+    name: str
+    """The row's name in the report."""
+    keys: list[str]
+    """The results keys of its runs, one a seed."""
+    arms: int = 1
+    """Arms each run trained."""
+    preset: str = "default"
+    """The ``DDPGConfig.for_arms`` preset of the config ..."""
+    fields: dict[str, Any] = field(default_factory=dict)
+    """... and the fields set over it: a run's config is ``DDPGConfig.for_arms(arms, preset, seed=..., **fields)``."""
+
+    def config(self, seed: int) -> dict[str, Any]:
+        """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
+        sys.path.insert(0, ROOT)
+        import agent
+
+        cfg = agent.DDPGConfig.for_arms(self.arms, self.preset, seed=seed, **self.fields)
+        return json.loads(json.dumps(dataclasses.asdict(cfg)))
+
+    def seeds(self, *seeds: int) -> Row:
+        """This row with the runs of ``seeds`` only."""
+        return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
+
+
+# The one-arm default's schedule before this one (15 updates of batch 128 every 10 steps): the runs of that time
+# trained with it, as twenty arms and the `ddpg` preset still do.
+PREVIOUS_SCHEDULE = agent.PREVIOUS_SCHEDULE
+TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
+
+# One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
+DEFAULT_1ARM = Row("default, one arm", run_keys("tuning", 1, "_u5b256", list(range(5))))
+# A cheaper candidate: the same schedule with networks of 128/64. It failed its first seed, so it stopped there.
+SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
+                 fields=dict(actor_units=(128, 64), critic_units=(128, 64)))
+# Twenty arms on one arm's schedule (the twenty-arm default keeps the previous one).
+SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256",
+                                                                                      list(range(5))),
+                     arms=20, fields=dict(learn_updates=5, batch_size=256))
+# The previous default (twin critics, the previous schedule), seeds 0-13: its twin-critic probe on the AMD EPYC of
+# earlier sessions (seeds 10, 2, 1, 9, 0, 3-7, in that order), then seeds 8 and 11-13 on an Intel Xeon.
+PREVIOUS_1ARM = Row("previous default (15 updates of batch 128 every 10 steps)",
+                    run_keys("tuning", 1, "_twin", list(range(14))), fields=PREVIOUS_SCHEDULE)
+# The default before twin critics, seeds 0-13 (AMD EPYC); seeds 2 and 4 ran first as a probe under another key.
+ONE_CRITIC_1ARM = Row("previous default without twin critics",
+                      run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])
+                      + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]),
+                      fields=dict(PREVIOUS_SCHEDULE, twin_critics=False))
+# The previous default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
-    ("without twin critics (the previous default)", of_seeds(PREVIOUS_1ARM, range(5))),
-    ("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5)))),
-    ("without either", run_keys("tuning", 1, "_achieved0", list(range(5)))),
-    ("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5)))),
-    ("without any addition (the `ddpg` preset)", DDPG_1ARM),
+    ONE_CRITIC_1ARM.seeds(*range(5)),
+    Row("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5))),
+        fields=dict(PREVIOUS_SCHEDULE, relabel_achieved=0.0)),
+    Row("without either", run_keys("tuning", 1, "_achieved0", list(range(5))),
+        fields=dict(PREVIOUS_SCHEDULE, twin_critics=False, relabel_achieved=0.0)),
+    Row("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5))),
+        fields=dict(PREVIOUS_SCHEDULE, relabel_share=0.0, relabel_achieved=0.0)),
+    Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
 ]
-# The twenty-arm default without its TD3 tricks: the default of the session before, on the same six seeds.
-ABLATIONS_20ARM = [
-    ("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6)))),
-]
-TD3_1ARM_SEEDS = [0, 1, 2, 3, 4, 9]  # one arm's two slowest seeds (1, 9) first, then 0-4 for five paired ones
-TD3_1ARM = run_keys("tuning", 1, "_td3", TD3_1ARM_SEEDS)
-# Probes of other settings, hardest seeds first; a probe stopped once those failed
-# (the one-arm one: seeds 0 and 1 stopped at episode 27, flagged so) lists its full runs only.
+# Twenty arms: the default (TD3's three tricks, the previous schedule); it ran first as a probe, its settings by --set.
+FINAL_20ARM = Row("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))), arms=20)
+ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
+                       arms=20, fields=TD3_OFF)]
+TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
+               fields=dict(PREVIOUS_SCHEDULE, target_noise=0.2, policy_delay=2))
+# Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 PROBES = [
-    ("one arm, 5 updates every 10 steps, learning rates 3e-4, tau 3e-3",
-     run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4])),
-    ("one arm, networks 128/64, batch 64, 10 updates every 10 steps",
-     run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4])),
-    ("one arm with TD3's tricks (twenty arms' default)", TD3_1ARM),
-    ("previous default, one arm, the same seeds", of_seeds(PREVIOUS_1ARM, TD3_1ARM_SEEDS)),
-    ("twenty arms, without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5)))),
-    ("twenty arms, without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
-     run_keys("tuning", 20, "_lr_critic1e-3", [0, 5])),
+    SMALL_1ARM,
+    Row("one arm, 5 updates of batch 128 every 10 steps, learning rates 3e-4, tau 3e-3",
+        run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4]),
+        fields=dict(twin_critics=False, learn_updates=5, batch_size=128, lr_actor=3e-4, lr_critic=3e-4, tau=3e-3)),
+    Row("one arm, networks 128/64, 10 updates of batch 64 every 10 steps",
+        run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4]),
+        fields=dict(twin_critics=False, actor_units=(128, 64), critic_units=(128, 64), batch_size=64,
+                    learn_updates=10)),
+    TD3_1ARM,
+    Row("twenty arms without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5))),
+        arms=20, fields=dict(TD3_OFF, learn_every=20, learn_updates=10)),
+    Row("twenty arms without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
+        run_keys("tuning", 20, "_lr_critic1e-3", [0, 5]), arms=20, fields=dict(TD3_OFF, lr_critic=1e-3)),
 ]
-# Today's one-arm default against the previous one (without twin critics), seed by seed.
-TWIN_1ARM = ("default, one arm (twin critics)", FINAL_1ARM[1] + FURTHER_1ARM[1])
-TWIN_DEFAULT = ("previous default, the same seeds", PREVIOUS_1ARM)
-TWIN_COLUMNS = [("default", TWIN_1ARM[1]), ("previous default", TWIN_DEFAULT[1]), ("TD3's three tricks", TD3_1ARM)]
-REPORT_PRESET = ("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]))
-# Why the report preset stalls (Report idea 5): it differs from the `ddpg` preset in its schedule, raw observations,
-# constant noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
+REPORT_PRESET = Row("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]),
+                    preset="report")
+# Why the report preset stalls: it differs from the `ddpg` preset in its schedule, raw observations, constant
+# noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
 REPORT_PRESET_PROBES = [
-    ("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0])),
-    ("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0])),
-    ("`report` with decaying noise", run_keys("tuning", 1, "_report_sigma_decay", [0])),
-    ("`report` with a warmup of 1000", run_keys("tuning", 1, "_report_warmup1000", [0])),
-    ("the `ddpg` preset (all four)", of_seeds(DDPG_1ARM, [0, 1])),
+    Row("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0]),
+        preset="report", fields=dict(normalize_obs=True)),
+    Row("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0]),
+        preset="report", fields=dict(learn_every=10, learn_updates=15)),
+    Row("`report` with decaying noise", run_keys("tuning", 1, "_report_sigma_decay", [0]),
+        preset="report", fields=dict(ou_sigma_decay=0.98, ou_sigma_min=0.02)),
+    Row("`report` with a warmup of 1000", run_keys("tuning", 1, "_report_warmup1000", [0]),
+        preset="report", fields=dict(warmup=1000)),
+    Row("the `ddpg` preset (all four)", of_seeds(ABLATIONS[-1].keys, [0, 1]), preset="ddpg"),
 ]
+ROWS: list[Row] = [DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
+                   *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
+"""Every configuration the report quotes."""
 
 
 def _seeds_text(entries: list[dict]) -> str:
@@ -116,11 +172,11 @@ def machines_text(entries: list[dict]) -> str:
     return ", ".join(f"{cpu} ({n})" for cpu, n in sorted(counts.items()))
 
 
-def sweep_table(data: dict, rows: list[tuple[str, list[str]]]) -> str:
+def sweep_table(data: dict, rows: list[Row]) -> str:
     """A summary row per configuration, from the runs recorded so far, under the sweep header."""
     lines = ["| configuration | seeds (budget) | solved | median episodes | worst episodes | median minutes "
              "| greedy eval | machine |", "|---|---|---|---|---|---|---|---|"]
-    for name, keys in rows:
+    for name, keys in ((r.name, r.keys) for r in rows):
         entries = load_entries(data, [k for k in keys if _has(data, k)])
         if not entries:
             lines.append(f"| {name} | none recorded yet | - | - | - | - | - | - |")
@@ -137,11 +193,11 @@ def _has(data: dict, key: str) -> bool:
     return find_entry(data, key) is not None
 
 
-def per_seed_table(data: dict, row: tuple[str, list[str]]) -> str:
+def per_seed_table(data: dict, row: Row) -> str:
     """One line per run of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
     lines = ["| seed | `results.json` key | solved at episode | minutes to solve | best trailing-100 mean "
              "| greedy eval (100 episodes) | machine |", "|---|---|---|---|---|---|---|"]
-    entries = sorted(load_entries(data, [k for k in row[1] if _has(data, k)]), key=lambda e: e["seed"])
+    entries = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
     for e in entries:
         solved = e["solved_episode"] if e["solved_episode"] is not None else f"not in {e['episodes_run']}"
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
@@ -168,10 +224,10 @@ def harness_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-def paired_table(data: dict, columns: list[tuple[str, list[str]]]) -> str:
+def paired_table(data: dict, columns: list[Row]) -> str:
     """One row per seed of the first column's runs, one column per configuration: its solving episode or best mean."""
-    runs = [{e["seed"]: e for e in load_entries(data, [k for k in keys if _has(data, k)])} for _, keys in columns]
-    lines = ["| seed | " + " | ".join(name for name, _ in columns) + " |", "|---" * (len(columns) + 1) + "|"]
+    runs = [{e["seed"]: e for e in load_entries(data, [k for k in c.keys if _has(data, k)])} for c in columns]
+    lines = ["| seed | " + " | ".join(c.name for c in columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for seed in sorted(runs[0]):
         cells = []
         for by_seed in runs:
@@ -186,11 +242,11 @@ def paired_table(data: dict, columns: list[tuple[str, list[str]]]) -> str:
     return "\n".join(lines)
 
 
-def curve_table(data: dict, rows: list[tuple[str, list[str]]], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
+def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
     """Each run's trailing-100 mean at a few episodes (a run stopped by hand included, flagged), and its outcome."""
     head = " | ".join(f"mean at {a}" for a in at)
     lines = [f"| run (`results.json` key) | {head} | outcome |", "|---" * (len(at) + 2) + "|"]
-    for name, keys in rows:
+    for name, keys in ((r.name, r.keys) for r in rows):
         for e in sorted(load_entries(data, [k for k in keys if _has(data, k)]), key=lambda e: e["seed"]):
             trailing = trailing_means(e["scores"])
             means = [trailing[a - 1] if len(trailing) >= a else None for a in at]  # "-" past a run's last episode
@@ -290,19 +346,21 @@ def tables(data: dict) -> dict[str, str]:
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
-        "headline": sweep_table(data, [FINAL_1ARM, FURTHER_1ARM, FINAL_20ARM]),
-        "seeds_1arm": per_seed_table(data, (FINAL_1ARM[0], TWIN_1ARM[1])),  # seeds 0-13
+        "headline": sweep_table(data, [DEFAULT_1ARM, FINAL_20ARM]),
+        "schedules": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), SCHEDULE_20ARM,
+                                        FINAL_20ARM.seeds(*range(5))]),
+        "schedule_seeds": paired_table(data, [PREVIOUS_1ARM, DEFAULT_1ARM]),
+        "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
-        "ablation": sweep_table(data, [("default, one arm", of_seeds(FINAL_1ARM[1], range(5))),
-                                       *ABLATIONS,  # the same five seeds in every one-arm row
-                                     FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in every twenty-arm row
+        "ablation": sweep_table(data, [PREVIOUS_1ARM.seeds(*range(5)), *ABLATIONS,  # five seeds in each one-arm row
+                                       FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in each twenty-arm row
         # 264: the episode at which the original report's run solved the Unity arm.
         "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES,
-                                            ("default", of_seeds(FINAL_1ARM[1], [0, 1]))],
+                                            dataclasses.replace(PREVIOUS_1ARM, name="previous default").seeds(0, 1)],
                                      at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
-        "twin": sweep_table(data, [TWIN_1ARM, TWIN_DEFAULT]),
-        "twin_seeds": paired_table(data, TWIN_COLUMNS),
+        "twin": sweep_table(data, [PREVIOUS_1ARM, ONE_CRITIC_1ARM]),
+        "twin_seeds": paired_table(data, [PREVIOUS_1ARM, ONE_CRITIC_1ARM, TD3_1ARM]),
         "harness": harness_table(data),
         "sb3": sb3_table(data),
         "speed": speed_table(data),
@@ -311,12 +369,246 @@ def tables(data: dict) -> dict[str, str]:
     }
 
 
+# --- aggregates and sentences ---------------------------------------------------------
+def solve_episodes(entries: list[dict]) -> np.ndarray:
+    """Each run's solving episode, inf where it did not solve within its budget: (runs,)."""
+    return np.array([e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries], float)
+
+
+def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[str, Any]:
+    """The solve episode's median and interquartile mean with 95% bootstrap intervals (rliable), as Agarwal et al.
+
+    An unsolved run counts as infinitely many episodes (its place in the order is all that is known), so an
+    aggregate or a bound that reaches one is "> budget". One task, so the stratified bootstrap is over runs.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    x = solve_episodes(entries)[:, None]  # (runs, tasks = 1)
+    point, interval = rly.get_interval_estimates(
+        {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
+        random_state=np.random.RandomState(seed))
+    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval["x"]
+    return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
+            "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
+
+
+def _interval(ci: tuple[float, float]) -> str:
+    return f"{_fmt(ci[0])}-{_fmt(ci[1])}"
+
+
+def seconds_an_episode(entries: list[dict]) -> float:
+    """Wall seconds an episode over recorded runs, each weighted by its episodes."""
+    return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+
+def _runs(data: dict, row: Row) -> list[dict]:
+    return load_entries(data, row.keys)
+
+
+def _machine(entries: list[dict]) -> str:
+    """The one CPU a set of runs ran on; raises where they ran on several (minutes compare within one)."""
+    cpus = {cpu_name(e["machine"]) for e in entries}
+    if len(cpus) != 1:
+        raise ValueError(f"runs on several machines ({sorted(cpus)}): give their minutes per machine")
+    return cpus.pop()
+
+
+def headline_text(data: dict) -> str:
+    """The report's first paragraph: how the default did, one arm and twenty, with the notebook's run."""
+    one, twenty, nb = _runs(data, DEFAULT_1ARM), _runs(data, FINAL_20ARM), data["notebook"]
+    a, s = aggregates(one), summarise(one)
+    a20 = aggregates(twenty)
+    return (f"**Headline.** DDPG with goal relabelling and twin critics solved one arm on **{a['solved']} of "
+            f"{a['runs']} seeds** within {s['budget']} episodes: median **{_fmt(a['median'])} episodes** (95% "
+            f"interval {_interval(a['median_ci'])}), interquartile mean {a['iqm']:.0f} "
+            f"({_interval(a['iqm_ci'])}), worst {_fmt(a['worst'])}; the original report solved at 264. Each run "
+            f"took {s['median_minutes']:.1f} minutes at the median on a 2-core {_machine(one)}, two seeds side by "
+            f"side on one thread each. Twenty arms, with TD3's three tricks, solved {a20['solved']} of "
+            f"{a20['runs']} seeds within {summarise(twenty)['budget']}, median {_fmt(a20['median'])}. The notebook's "
+            f"own run solved at {nb['solved_episode']} episodes in {nb['solved_minutes']:.1f} minutes. These are "
+            "the tuning seeds (0-13) on which the configuration was chosen; seeds nobody tuned on are still to run.")
+
+
+def task_text() -> str:
+    """Section 1's list: the observation, action, reward and bar, from reacher_env's constants."""
+    sys.path.insert(0, ROOT)
+    import agent
+    import reacher_env as R
+
+    return (f"- **Observation**: {R.OBS_SIZE} numbers: each segment's position, orientation quaternion, angular "
+            "velocity and velocity, then the goal's position, the hand's position and the goal's speed "
+            "(`reacher_env.OBS_LAYOUT`).\n"
+            f"- **Action**: {R.ACTION_SIZE} numbers in [-1, 1], each times {R.TORQUE_SCALE:g} a world-frame torque "
+            "on a segment (upper arm about x and y, lower arm about x and y).\n"
+            f"- **Reward**: {R.REWARD_PER_TICK:g} for every physics tick in which the hand touches the goal; "
+            f"{R.TICKS_PER_STEP} ticks a step, so at most {R.MAX_STEP_REWARD:g} a step and "
+            f"{R.MAX_EPISODE_REWARD:g} an episode of {R.MAX_EPISODE_STEPS} steps.\n"
+            f"- **Solved**: the mean score over {agent.SOLVED_WINDOW} consecutive episodes reaches "
+            f"{agent.SOLVED_SCORE:g}; \"solved at N\": N is the first episode where it does (`agent.solved_at`).")
+
+
+def algorithm_text() -> str:
+    """Section 2's pseudo-code, with the default's schedule and settings."""
+    sys.path.insert(0, ROOT)
+    import agent
+
+    c = agent.DDPGConfig()
+    return ("```\n"
+            "initialise actor mu, critics Q1, Q2, targets mu' <- mu, Qi' <- Qi, replay buffer R\n"
+            "for each episode:\n"
+            f"    reset the OU noise N (sigma {c.ou_sigma:g}, decayed by {c.ou_sigma_decay:g} an episode, "
+            f"to {c.ou_sigma_min:g})\n"
+            "    for each step t:\n"
+            "        a_t = clip(mu(s_t) + N_t, -1, 1); step; store (s_t, a_t, r_t, s_t+1, terminal_t) in R\n"
+            f"        every {c.learn_every} steps (once R holds {c.warmup}), {c.learn_updates} times:\n"
+            f"            sample a batch of {c.batch_size} from R\n"
+            f"            relabel {c.relabel_share:.0%} of it: a fresh goal in s and s' "
+            f"({c.relabel_achieved:.0%} of them near the hand), r recomputed\n"
+            f"            y = r + {c.gamma:g} * (1 - terminal) * min_i Qi'(s', mu'(s'))   "
+            "# a time-limit cut is not terminal\n"
+            "            update Q1, Q2 to minimise the sum of (Qi(s, a) - y)^2, their joint gradient norm "
+            f"clipped at {c.critic_grad_clip:g}\n"
+            "            update mu to maximise Q1(s, mu(s))\n"
+            f"            mu' <- {c.tau:g} mu + (1 - {c.tau:g}) mu';  Qi' likewise\n"
+            "```")
+
+
+def notebook_text(data: dict) -> str:
+    """Section 4's paragraph: the notebook's run."""
+    nb = data["notebook"]
+    cfg = nb["config"]
+    return (f"The notebook's run (one arm, seed {nb['seed']}, {cfg['learn_updates']} updates of batch "
+            f"{cfg['batch_size']} every {cfg['learn_every']} steps): solved at **{nb['solved_episode']} "
+            f"episodes**, after {nb['solved_minutes']:.2f} minutes of training ({cpu_name(nb['machine'])}, "
+            f"{nb['machine'].split(' with ')[-1]}, alone on the machine). Seeds repeat only on one machine.")
+
+
+def baselines_text(data: dict) -> str:
+    """Section 1's floor and ceiling: random play and the hand-written controller, from the notebook's run."""
+    nb = data["notebook"]
+    n = nb.get("baseline_episodes", 5)
+    return (f"In the notebook's run, over {n} episodes each, a random policy scores {nb['random_mean']:.2f} an "
+            f"episode and a hand-written Jacobian-transpose controller {nb['controller_mean']:.2f}: 30 is a real "
+            "bar, below what the arm can do.")
+
+
+def weights_text(data: dict) -> str:
+    """Section 6's paragraph: which weights were kept and what they score."""
+    nb = data["notebook"]
+    best = max(nb["selection"], key=lambda pair: pair[1])
+    return (f"`train` kept the weights whose greedy policy scored best on 20 selection episodes, measured every 10 "
+            f"episodes: those of episode {nb['checkpoint_episode']} ({best[1]:.2f} there). Loaded with "
+            f"`weights_only=True` into a fresh Actor, without noise, they score **{nb['eval_mean']:.2f}** (std "
+            f"{nb['eval_std']:.2f}) on 100 unseen episodes; a test requires 30 on 100 others.")
+
+
+def schedules_text(data: dict) -> str:
+    """Section 5's paragraph on the schedule: the default's against the previous one's, on one machine."""
+    new, old = _runs(data, DEFAULT_1ARM), _runs(data, PREVIOUS_1ARM.seeds(*range(5)))
+    machine = _machine(new)
+    old_here = [e for e in _runs(data, PREVIOUS_1ARM) if cpu_name(e["machine"]) == machine]
+    c, p = agent.DDPGConfig(), agent.DDPGConfig(**PREVIOUS_SCHEDULE)
+    sn, so = summarise(new), summarise(old)
+    secs_new, secs_old = seconds_an_episode(new), seconds_an_episode(old_here)
+    # The previous default's seeds 0-4 ran on another machine: their minutes here are episodes x seconds here.
+    old_minutes = solve_episodes(old) * secs_old / 60
+    (small,) = _runs(data, SMALL_1ARM)
+    return (f"**The schedule.** The default learns {c.learn_updates} times from batches of {c.batch_size} every "
+            f"{c.learn_every} steps, where the previous default learnt {p.learn_updates} times from batches of "
+            f"{p.batch_size}: two thirds of the samples in a third of the updates, so an update's fixed cost is "
+            f"paid a third as often. On the {machine}, two seeds side by side, an episode took {secs_new:.2f} s "
+            f"against the previous default's {secs_old:.2f} (its {len(old_here)} runs there). On tuning seeds 0-4 "
+            f"it solved {sn['solved']} of {sn['runs']} at a median of {_fmt(sn['median_episodes'])} episodes "
+            f"(worst {_fmt(sn['worst_episodes'])}) against the previous default's {_fmt(so['median_episodes'])} "
+            f"(worst {_fmt(so['worst_episodes'])}, run on the AMD EPYC), and in a median of "
+            f"{sn['median_minutes']:.1f} minutes (worst {max(e['solved_minutes'] or math.inf for e in new):.1f}) "
+            f"against the {float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous "
+            f"default's episodes take at its seconds an episode on the {machine}: more episodes, fewer minutes. "
+            f"The same schedule with networks of 128/64 ({seconds_an_episode([small]):.2f} s an episode) never "
+            f"took off on seed {small['seed']} (best trailing mean {small['best_mean100']:.2f} in "
+            f"{small['episodes_run']} episodes), so it stopped there.")
+
+
+def ablation_text(data: dict) -> str:
+    """Section 5's reading of the ablation table."""
+    runs = [_runs(data, r) for r in ABLATIONS]
+    full = summarise(_runs(data, PREVIOUS_1ARM.seeds(*range(5))))
+    solved = [summarise(r)["solved"] for r in runs]
+    either = min(runs[2], key=lambda e: e["best_mean100"])
+    return (f"The previous default solved {full['solved']} of {full['runs']}; without twin critics "
+            f"{solved[0]}, without goals near the hand {solved[1]}, without either {solved[2]} (seed "
+            f"{either['seed']} stalled at a best trailing mean of {either['best_mean100']:.2f}); without relabelling "
+            f"{solved[3]}, without any addition {solved[4]}. Relabelling carries the method; twin critics and goals "
+            "near the hand each made up for the other on these seeds.")
+
+
+def compare_text(data: dict) -> str:
+    """The sentence under the published results: where our medians fall."""
+    one, twenty = summarise(_runs(data, DEFAULT_1ARM)), summarise(_runs(data, FINAL_20ARM))
+    return (f"Our one-arm median of {_fmt(one['median_episodes'])} episodes over {one['runs']} tuning seeds is "
+            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and its worst seed "
+            f"({_fmt(one['worst_episodes'])}) solved before the best public one-arm result (197) did"
+            + ("" if one["worst_episodes"] < 197 else " not") + f"; twenty arms' median of "
+            f"{_fmt(twenty['median_episodes'])} over {twenty['runs']} seeds is "
+            + ("within" if 100 <= twenty["median_episodes"] <= 132 else "outside")
+            + " the public range (100 to 132).")
+
+
+SPEED_KEY = "speed/learner_phases_1thread"
+
+
+def speed_text(data: dict) -> str:
+    """Section 5's paragraph on an update's cost: the same maths side by side with the code before, and the floor."""
+    e = data[SPEED_KEY]
+    rows = {r["what"]: r for r in e["rows"]}
+    default = rows["ms an update, default config (baseline: the baseline checkout)"]
+    ddpg = rows["ms an update, ddpg config (baseline: the baseline checkout)"]
+    template = rows["ms an update, ddpg config (baseline: the course template's style)"]
+    floor = rows["ms an update, default config (baseline: its matrix products alone, a floor)"]
+    budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
+    now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
+    return (f"**An update's cost.** The same maths for less (flat weight vectors, one standardisation a learning "
+            f"phase) made an update of the default config {default['ratio']:.2f}x as fast as the code before it "
+            f"({default['ours']:.2f} ms against {default['baseline']:.2f}, side by side in one process, one thread, "
+            f"on the {cpu_name(e['machine'])}; the `ddpg` config {ddpg['ratio']:.2f}x, and {template['ratio']:.2f}x "
+            f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms: the rest is "
+            f"a fixed cost of each of the update's calls. A whole episode alone on one thread costs "
+            f"{now['seconds']:.2f} s with the default's schedule against {before['seconds']:.2f} with the previous "
+            f"one ({before['seconds'] / now['seconds']:.2f}x).")
+
+
+def profile_text(data: dict) -> str:
+    """The profile's top rows (torch.profiler), as a table."""
+    e = data[SPEED_KEY]
+    lines = [f"The profile of the default's learning phases (`{SPEED_KEY}`, torch.profiler's self CPU time, which "
+             "adds the profiler's own cost to each call):", "",
+             "| op | input shapes | calls an update | us an update | share |", "|---|---|---|---|---|"]
+    for r in e["profile"]:
+        lines.append(f"| `{r['op']}` | {r['shapes']} | {r['calls_per_update']:g} | {r['us_per_update']:.0f} "
+                     f"| {r['share']:.1%} |")
+    return "\n".join(lines)
+
+
+def texts(data: dict) -> dict[str, str]:
+    """Every generated paragraph by name."""
+    return {"headline": headline_text(data), "task": task_text(), "baselines": baselines_text(data),
+            "algorithm": algorithm_text(), "notebook": notebook_text(data), "weights": weights_text(data),
+            "schedules": schedules_text(data), "ablation": ablation_text(data), "compare": compare_text(data),
+            "speed": speed_text(data), "profile": profile_text(data)}
+
+
+def blocks(data: dict) -> dict[str, str]:
+    """Every generated block of Report.md by name: the tables and the paragraphs."""
+    return tables(data) | texts(data)
+
+
 def render(report: str, generated: dict[str, str]) -> str:
-    """``report`` with each table block replaced by its generated text; raises on an unknown name."""
+    """``report`` with each generated block replaced by its text now; raises on an unknown name."""
     def swap(m: re.Match) -> str:
-        if m.group(2) not in generated:
-            raise KeyError(f"Report.md names table {m.group(2)!r}; this script makes {sorted(generated)}")
-        return f"{m.group(1)}{generated[m.group(2)]}\n{m.group(4)}"
+        if m.group(3) not in generated:
+            raise KeyError(f"Report.md names block {m.group(3)!r}; this script makes {sorted(generated)}")
+        return f"{m.group(1)}{generated[m.group(3)]}\n{m.group(5)}"
 
     return BLOCK.sub(swap, report)
 
@@ -326,7 +618,7 @@ def main() -> None:
     parser.add_argument("--write", action="store_true", help="rewrite the table blocks of Report.md")
     args = parser.parse_args()
     with open(RESULTS) as f:
-        generated = tables(json.load(f))
+        generated = blocks(json.load(f))
     if args.write:
         with open(REPORT) as f:
             text = render(f.read(), generated)
@@ -334,10 +626,10 @@ def main() -> None:
         with open(tmp, "w") as f:
             f.write(text)
         os.replace(tmp, REPORT)
-        print(f"rewrote the tables of {REPORT}")
+        print(f"rewrote the generated blocks of {REPORT}")
         return
-    for name, table in generated.items():
-        print(f"<!-- table: {name} -->\n{table}\n<!-- /table -->\n")
+    for name, text in generated.items():
+        print(f"<!-- {name} -->\n{text}\n")
 
 
 if __name__ == "__main__":
