@@ -16,7 +16,6 @@ Plots, videos and the results file are in ``results.py``.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import os
 import tempfile
@@ -254,8 +253,10 @@ def flatten_parameters(modules: list[torch.nn.Module]) -> torch.Tensor:
     return flat
 
 
-Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator], np.ndarray]
-"""``relabel(states, next_states, rng) -> rewards``: new goals written in place, their rewards returned."""
+Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator, float], np.ndarray]
+"""``relabel(states, next_states, rng, achieved_share) -> rewards``: new goals written in place, their rewards
+returned; ``achieved_share`` of them near what the step achieved (HER's achieved goals), the rest drawn afresh.
+For this project's arm: ``reacher_env.goal_relabeller(env)``."""
 
 
 class Batch(NamedTuple):
@@ -329,7 +330,8 @@ class ReplayBuffer:
         self.pos = int((self.pos + n) % self.capacity)
         self.size = min(self.size + n, self.capacity)
 
-    def sample(self, batch_size: int, relabel: Relabel | None = None, share: float = 0.0) -> Batch:
+    def sample(self, batch_size: int, relabel: Callable[..., np.ndarray] | None = None,
+               share: float = 0.0) -> Batch:
         """Draw ``batch_size`` transitions with replacement: :meth:`sample_batches` with one batch.
 
         Returns:
@@ -337,7 +339,7 @@ class ReplayBuffer:
         """
         return Batch(*(x[0] for x in self.sample_batches(1, batch_size, relabel, share)))
 
-    def sample_batches(self, n_batches: int, batch_size: int, relabel: Relabel | None = None,
+    def sample_batches(self, n_batches: int, batch_size: int, relabel: Callable[..., np.ndarray] | None = None,
                        share: float = 0.0) -> Batch:
         """Draw ``n_batches`` batches of ``batch_size`` transitions with replacement, in one go.
 
@@ -416,9 +418,11 @@ class Agent:
         device: Where the networks live; pick it once, e.g. with :func:`default_device`.
         num_arms: Arms acting at once (1 for a single env, N for a vector env):
             sets the shape of the OU noise.
-        relabel: Gives sampled transitions fresh goals (see :meth:`ReplayBuffer.sample_batches`);
-            used on ``config.relabel_share`` of each batch, e.g.
-            ``reacher_env.relabel_goals``. Needed when that share is above 0.
+        relabel: Gives sampled transitions fresh goals (:data:`Relabel`), on
+            ``config.relabel_share`` of each batch, ``config.relabel_achieved``
+            of those near the hand: ``reacher_env.goal_relabeller(env)`` for
+            this project's arm. Needed when that share is above 0; for another
+            env, give its own or set ``relabel_share=0`` (the ``ddpg`` preset).
         actor_class: Builds the actor and its target as
             ``actor_class(state_size, action_size, seed, *config.actor_units)``:
             :class:`model.Actor` or a subclass (a probe passes its own).
@@ -430,11 +434,11 @@ class Agent:
                  actor_class: Callable[..., Actor] = Actor, critic_class: Callable[..., Critic] = Critic) -> None:
         self.config = cfg = config or DDPGConfig()
         if cfg.relabel_share > 0 and relabel is None:
-            raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: "
-                             "pass Agent(..., relabel=reacher_env.relabel_goals), or set relabel_share=0")
-        self.relabel = relabel if cfg.relabel_share > 0 else None
-        if self.relabel is not None and cfg.relabel_achieved > 0:
-            self.relabel = functools.partial(relabel, achieved_share=cfg.relabel_achieved)
+            raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: pass "
+                             "Agent(..., relabel=reacher_env.goal_relabeller(env)) for this project's arm, your "
+                             "env's own relabel function for another, or a config with relabel_share=0 (e.g. "
+                             "DDPGConfig.for_arms(1, 'ddpg'))")
+        self.relabel = relabel if cfg.relabel_share > 0 else None  # relabel(states, next_states, rng, share)
         self.state_size, self.action_size = state_size, action_size
         self.device = torch.device(device)
         self.num_arms = num_arms
@@ -522,9 +526,14 @@ class Agent:
             # transition arrives and no statistic changes in between, so they are what draws
             # before each update would be (and, without relabelling, exactly those draws).
             phase = self._standardised(self.memory.sample_batches(cfg.learn_updates, cfg.batch_size,
-                                                                  self.relabel, cfg.relabel_share))
+                                                                  self._relabel_phase if self.relabel else None,
+                                                                  cfg.relabel_share))
             for batch in zip(*phase, strict=True):  # (K, B, ·) -> K batches of (B, ·)
                 self.update(Batch(*batch))
+
+    def _relabel_phase(self, states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The buffer's relabelling call: :attr:`relabel` with the config's share of goals near the hand."""
+        return self.relabel(states, next_states, rng, self.config.relabel_achieved)
 
     def _sync_normaliser(self) -> None:
         mean = torch.as_tensor(self.obs_stats.mean, dtype=torch.float32, device=self.device)
@@ -756,17 +765,23 @@ class TrainResult:
         }
 
 
+def trailing_means(scores: list[float] | np.ndarray, window: int = SOLVED_WINDOW) -> np.ndarray:
+    """The mean of the last ``window`` scores after each episode (of fewer, before the ``window``-th): (episodes,)."""
+    s = np.asarray(scores, dtype=np.float64)
+    totals = np.concatenate([[0.0], np.cumsum(s)])
+    ends = np.arange(1, len(s) + 1)
+    starts = np.maximum(ends - window, 0)
+    return (totals[ends] - totals[starts]) / (ends - starts)
+
+
 def solved_at(scores: list[float] | np.ndarray, bar: float = SOLVED_SCORE,
               window: int = SOLVED_WINDOW) -> int | None:
     """The first episode N (1-based) whose trailing ``window``-episode mean is at least ``bar``.
 
     Episodes before the ``window``-th cannot solve: their window is not full.
     """
-    s = np.asarray(scores, dtype=np.float64)
-    if len(s) < window:
-        return None
-    means = np.convolve(s, np.ones(window) / window, mode="valid")  # means[j] ends at episode j + window
-    hits = np.flatnonzero(means >= bar - 1e-9)
+    full = trailing_means(scores, window)[window - 1:]  # full[j] ends at episode j + window
+    hits = np.flatnonzero(full >= bar - 1e-9)
     return int(hits[0] + window) if len(hits) else None
 
 
@@ -885,7 +900,7 @@ def train(env: gym.Env | gym.vector.VectorEnv, agent: Agent, n_episodes: int = 3
             first_seed = (agent.config.seed if seed is None else seed) if episode == 1 else None
             score = float(rollout(env, agent.act, first_seed, on_step=agent.step).mean())
             result.scores.append(score)
-            mean = float(np.mean(result.scores[-SOLVED_WINDOW:]))
+            mean = float(trailing_means(result.scores)[-1])
             result.means.append(mean)
             just_solved = result.solved_episode is None and solved_at(result.scores) == episode
             if select_env is not None:

@@ -30,6 +30,7 @@ This module needs MuJoCo, Gymnasium and NumPy; it does not import torch.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -71,8 +72,10 @@ MAX_STEP_REWARD = REWARD_PER_TICK * TICKS_PER_STEP
 """The most one env step can pay: 0.04."""
 MAX_EPISODE_REWARD = MAX_STEP_REWARD * MAX_EPISODE_STEPS
 """The most one episode can pay: 40."""
-SOLVED_SCORE = 30.0
-"""The course's bar: a mean score of 30 over 100 consecutive episodes."""
+GOAL_SIZE = 5.0
+"""The goal's diameter in Unity units (the course's ``goal_size``): its sphere's radius is 2.5."""
+GOAL_SPEED = 1.0
+"""The course's ``goal_speed``: each episode's goal turns ``GOAL_SPEED * U(-1, 1)`` degrees a tick."""
 GOAL_ORBIT_RADIUS = 8.0
 """The goal's centre circles the shoulder's vertical axis at this radius."""
 GOAL_HEIGHT = -1.0
@@ -142,7 +145,7 @@ _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
 
 
-def build_mjcf(num_arms: int = 1, goal_size: float = 5.0, gravity: float = -9.81,
+def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = -9.81,
                goal_lift: bool = False) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
 
@@ -545,6 +548,7 @@ class ReacherTask:
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
         self.physics = ArmPhysics(num_arms, goal_size, gravity, goal_lift=deviation > 0)
         self.num_arms = num_arms
+        self.goal_size = float(goal_size)
         self.goal_speed = float(goal_speed)
         self.deviation = float(deviation)
         self.deviation_freq = float(deviation_freq)
@@ -623,7 +627,7 @@ def _check_pair(states: Any, next_states: Any) -> tuple[np.ndarray, np.ndarray]:
     return states, next_states
 
 
-def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float = 5.0) -> np.ndarray:
+def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float = GOAL_SIZE) -> np.ndarray:
     """The reward of each step, computed from its two observations alone.
 
     The env counts the ticks after which the hand touches the goal; the
@@ -659,7 +663,7 @@ def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float =
 
 
 def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator,
-                  goal_size: float = 5.0, goal_speed: float = 1.0, achieved_share: float = 0.0,
+                  achieved_share: float = 0.0, *, goal_size: float = GOAL_SIZE, goal_speed: float = GOAL_SPEED,
                   achieved_spread: float = 0.5) -> np.ndarray:
     """Give each step a fresh goal, drawn as a reset draws one; return the steps' new rewards.
 
@@ -682,10 +686,10 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
         states: Observations (B, 33), float; columns 26-28 and 32 are overwritten.
         next_states: The next observations (B, 33); the same columns are overwritten.
         rng: Generator of the goals' angles and speeds.
-        goal_size: The env's ``goal_size``.
-        goal_speed: The env's ``goal_speed``.
         achieved_share: Share of the rows whose goal starts near the hand (0: none,
             every goal drawn as a reset draws it).
+        goal_size: The env's ``goal_size`` (:func:`goal_relabeller` binds an env's).
+        goal_speed: The env's ``goal_speed`` (likewise).
         achieved_spread: Standard deviation of those goals' angle about the hand's, radians.
 
     Returns:
@@ -710,6 +714,28 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
             [GOAL_ORBIT_RADIUS * np.cos(a), GOAL_ORBIT_RADIUS * np.sin(a), np.full(n, GOAL_HEIGHT)])
         obs[:, _GOAL_SPEED] = speed
     return step_rewards(states, next_states, goal_size)
+
+
+def goal_relabeller(env: gym.Env | gym.vector.VectorEnv) -> Callable[..., np.ndarray]:
+    """:func:`relabel_goals` bound to ``env``'s goal size and speed, for a replay buffer to call.
+
+    The result is called as ``relabel(states, next_states, rng, achieved_share)``
+    (``agent.Agent``'s ``relabel``), and pays what ``env`` would pay.
+
+    Args:
+        env: One of this module's envs (single or vector), wrapped or not.
+
+    Raises:
+        TypeError: ``env`` is not one of this module's envs.
+        ValueError: its goals wobble (``deviation`` > 0): relabelled goals could not follow them.
+    """
+    task = getattr(env.unwrapped, "task", None)
+    if not isinstance(task, ReacherTask):
+        raise TypeError(f"goal_relabeller needs a {ENV_ID} env (ReacherEnv or ReacherVectorEnv), "
+                        f"got {type(env.unwrapped).__name__}")
+    if task.deviation > 0:
+        raise ValueError(f"relabel_goals draws goals that do not wobble; this env has deviation {task.deviation}")
+    return functools.partial(relabel_goals, goal_size=task.goal_size, goal_speed=task.goal_speed)
 
 
 def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
@@ -848,8 +874,8 @@ class ReacherEnv(gym.Env):
 
     def __init__(
         self,
-        goal_size: float = 5.0,
-        goal_speed: float = 1.0,
+        goal_size: float = GOAL_SIZE,
+        goal_speed: float = GOAL_SPEED,
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
         gravity: float = -9.81,
@@ -925,8 +951,8 @@ class ReacherVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 20,
-        goal_size: float = 5.0,
-        goal_speed: float = 1.0,
+        goal_size: float = GOAL_SIZE,
+        goal_speed: float = GOAL_SPEED,
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
         gravity: float = -9.81,

@@ -69,7 +69,7 @@ def main() -> None:
         wall = time.perf_counter() - start
         scores = [float(s) for s in env.get_episode_rewards()]
         solved = A.solved_at(scores)
-        means = [sum(scores[max(0, i - 99): i + 1]) / len(scores[max(0, i - 99): i + 1]) for i in range(len(scores))]
+        means = A.trailing_means(scores).tolist()
         entry = {"algo": name, "sb3_version": sb3.__version__, "seed": args.seed, "episodes_run": len(scores),
                  "solved_episode": solved, "solved_minutes": round(stop.solved_time / 60, 2)
                  if stop.solved_time else None, "wall_minutes": round(wall / 60, 2),

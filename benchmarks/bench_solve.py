@@ -136,7 +136,7 @@ def main() -> None:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make_env(args.arms)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.relabel_goals,
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env),
                         actor_class=actor_class, critic_class=critic_class)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:

@@ -315,7 +315,7 @@ def archive_table(data: dict) -> str:
             diff.append(f"final_init={e['final_init']}")
         s = np.asarray(e["scores"])
         blocks = " / ".join(f"{s[a:a + 10].mean():.2f}" if len(s) >= a + 10 else "-" for a in (40, 90))
-        best = max(np.mean(s[max(0, i - 99):i + 1]) for i in range(len(s)))
+        best = trailing_means(s).max()
         outcome = (f"solved at {e['solved_episode']}" if e["solved_episode"] is not None
                    else f"not solved in {len(s)} (best trailing mean {best:.2f})")
         lines.append(f"| `{key}` | {e['arms']} | {', '.join(diff) or 'nothing'} | {blocks} | {outcome} |")
@@ -622,10 +622,7 @@ def main() -> None:
     if args.write:
         with open(REPORT) as f:
             text = render(f.read(), generated)
-        tmp = REPORT + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(text)
-        os.replace(tmp, REPORT)
+        agent.atomic_write(REPORT, lambda f: f.write(text.encode()))
         print(f"rewrote the generated blocks of {REPORT}")
         return
     for name, text in generated.items():

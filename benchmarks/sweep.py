@@ -30,7 +30,9 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SOLVED_SCORE, SOLVED_WINDOW = 30.0, 100  # agent.SOLVED_SCORE and SOLVED_WINDOW; tests check they agree
+sys.path.insert(0, ROOT)
+
+from agent import SOLVED_SCORE, SOLVED_WINDOW, atomic_write, trailing_means  # noqa: E402
 
 
 def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
@@ -160,12 +162,6 @@ def _budget(entry: dict) -> int:
     return int(words[words.index("--episodes") + 1]) if "--episodes" in words else 300
 
 
-def trailing_means(scores: list[float]) -> np.ndarray:
-    """The trailing-100 mean after each episode (fewer than 100 at first): (episodes,)."""
-    s = np.asarray(scores, dtype=float)
-    return np.array([s[max(0, i - SOLVED_WINDOW + 1):i + 1].mean() for i in range(len(s))])
-
-
 def plot(entries: list[dict], path: str, title: str) -> None:
     """Each seed's trailing-100 mean against episodes, their median bold, the bar at 30; saved as PNG."""
     import matplotlib
@@ -191,9 +187,7 @@ def plot(entries: list[dict], path: str, title: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=7, ncol=2)
     fig.tight_layout()
-    tmp = path + ".tmp"
-    fig.savefig(tmp, format="png")
-    os.replace(tmp, path)
+    atomic_write(path, lambda f: fig.savefig(f, format="png"))
 
 
 def main() -> None:
@@ -235,8 +229,7 @@ def main() -> None:
         print(f"{rate['seed_hours']:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
               f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
               f"episodes per hour ({args.jobs} at a time)")
-        sys.path.insert(0, ROOT)
-        import results  # here, not at the top: it imports torch, which summaries and tests do not need
+        import results
 
         results.save_result(args.results, harness_key(name, args.jobs, args.seeds),
                             {**rate, "seeds": sorted(args.seeds), "arms": args.arms,

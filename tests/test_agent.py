@@ -136,23 +136,36 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
 
 
 def test_agent_needs_a_relabel_function_for_a_relabel_share():
-    with pytest.raises(ValueError, match="relabel_goals"):
-        A.Agent(33, 4, DDPG(relabel_share=0.5))
-    agent = A.Agent(33, 4, DDPG(relabel_share=0.5, warmup=0, batch_size=8, learn_every=1,
-                                        learn_updates=1), relabel=reacher_env.relabel_goals)
+    with pytest.raises(ValueError, match="goal_relabeller"):
+        A.Agent(33, 4, DDPG(relabel_share=0.5))  # the error names what to pass
+    calls = []
+
+    def relabel(states, next_states, rng, achieved_share):
+        calls.append((len(states), achieved_share))
+        return reacher_env.relabel_goals(states, next_states, rng, achieved_share)
+
+    agent = A.Agent(33, 4, DDPG(relabel_share=0.5, relabel_achieved=0.25, warmup=0, batch_size=8, learn_every=1,
+                                learn_updates=1), relabel=relabel)
     rng = np.random.default_rng(0)
     for _ in range(10):
         agent.step(rng.normal(size=33), rng.uniform(-1, 1, 4), 0.0, rng.normal(size=33), False)
-    assert agent.updates > 0 and agent.relabel is reacher_env.relabel_goals
-    assert A.Agent(33, 4, DDPG(), relabel=reacher_env.relabel_goals).relabel is None, "share 0: no relabelling"
-    # The defaults relabel, half of the goals near the hand: the function is bound to that share.
-    default = A.Agent(33, 4, relabel=reacher_env.relabel_goals)
-    assert default.relabel.func is reacher_env.relabel_goals and default.relabel.keywords == {"achieved_share": 0.5}
+    # From the 8th step (a full batch) each learning phase relabels half of its batch once, with the
+    # config's share of goals near the hand.
+    assert agent.updates == 3 and calls == [(4, 0.25)] * 3
+    assert A.Agent(33, 4, DDPG(), relabel=relabel).relabel is None, "share 0: no relabelling"
     with pytest.raises(ValueError, match="relabel"):
         A.Agent(33, 4)  # the defaults need the env's relabel function
 
 
-# --- OU noise ---------------------------------------------------------------------
+def test_default_config_learns_on_another_env_with_relabelling_off():
+    """Any Gymnasium env of Box spaces in [-1, 1]: the default config, relabelling switched off."""
+    env = gym.wrappers.RescaleAction(gym.make("Pendulum-v1", max_episode_steps=50), -1.0, 1.0)
+    cfg = A.DDPGConfig(relabel_share=0.0, warmup=64, batch_size=32, actor_units=(16, 16), critic_units=(16, 16))
+    agent = A.Agent(3, 1, cfg)
+    result = A.train(env, agent, n_episodes=3, checkpoint_dir=None, progress=False)
+    assert len(result.scores) == 3 and agent.updates > 0
+
+
 def test_ou_noise_mean_reverts_and_is_unbiased():
     noise = A.OUNoise((4,), seed=0, mu=0.0, theta=0.15, sigma=0.2)
     xs = np.array([noise.sample() for _ in range(50_000)])
@@ -188,12 +201,13 @@ def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(1) == A.DDPGConfig()
     cfg = A.DDPGConfig.for_arms(20, seed=4)
     assert cfg.seed == 4 and cfg.buffer_size == 1_000_000
-    # One arm has TD3's twin critics alone; many arms add its other two tricks and a larger buffer; the
-    # schedule and every other field stay one arm's.
+    # One arm has TD3's twin critics alone; many arms add its other two tricks, a larger buffer and the
+    # previous schedule; every other field stays one arm's.
     one = A.DDPGConfig()
     assert one.twin_critics and one.target_noise == 0 and one.policy_delay == 1
+    assert (one.learn_updates, one.batch_size) == (5, 256) and (cfg.learn_updates, cfg.batch_size) == (15, 128)
     assert cfg.twin_critics and cfg.target_noise == 0.2 and cfg.policy_delay == 2
-    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.MANY_ARMS_TD3)
+    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.PREVIOUS_SCHEDULE, **A.MANY_ARMS_TD3)
     # The ddpg preset keeps every addition off, for any number of arms.
     assert A.DDPGConfig.for_arms(20, "ddpg") == A.DDPGConfig.for_arms(1, "ddpg", buffer_size=1_000_000)
     assert A.DDPGConfig.for_arms(20, twin_critics=False).twin_critics is False  # overrides come last
@@ -209,9 +223,10 @@ def test_presets_switch_off_every_addition_and_hold_the_reports_settings():
     for cfg in (ddpg, report):
         assert cfg.relabel_share == 0 and cfg.relabel_achieved == 0
         assert not cfg.twin_critics and cfg.target_noise == 0 and cfg.policy_delay == 1
-    # The ddpg preset differs from the defaults only in the additions.
+    # The ddpg preset differs from the defaults only in the additions, and keeps the previous schedule.
     changed = {f.name for f in dataclasses.fields(A.DDPGConfig) if getattr(default, f.name) != getattr(ddpg, f.name)}
-    assert changed == {"relabel_share", "relabel_achieved", "twin_critics"}
+    assert changed == {"relabel_share", "relabel_achieved", "twin_critics", "learn_updates", "batch_size"}
+    assert (ddpg.learn_updates, ddpg.batch_size) == (15, 128)
     assert (report.learn_every, report.learn_updates, report.ou_sigma, report.ou_sigma_decay) == (5, 20, 0.1, 1.0)
     assert (report.batch_size, report.buffer_size, report.gamma, report.tau) == (128, 100_000, 0.99, 1e-3)
     assert report.lr_actor == report.lr_critic == 1e-4 and report.actor_units == report.critic_units == (256, 128)
@@ -491,8 +506,12 @@ def test_failed_save_keeps_old_file(tmp_path, monkeypatch):
 
 
 # --- solved and the loops ---------------------------------------------------------
-def test_solved_bar_matches_the_env():
-    assert A.SOLVED_SCORE == reacher_env.SOLVED_SCORE == 30.0 and A.SOLVED_WINDOW == 100
+def test_trailing_means_average_the_last_window_and_fewer_at_first():
+    scores = np.arange(1.0, 8.0)  # 1..7
+    assert np.allclose(A.trailing_means(scores, window=3), [1, 1.5, 2, 3, 4, 5, 6])
+    rng = np.random.default_rng(0)
+    long = rng.uniform(0, 40, 500)
+    assert np.allclose(A.trailing_means(long), [long[max(0, i - 99):i + 1].mean() for i in range(500)])
 
 
 def test_solved_at_definition():

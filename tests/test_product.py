@@ -146,13 +146,6 @@ def test_results_entries_carry_their_provenance():
         assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", entry["commit"]), (key, entry["commit"])
 
 
-def test_sweep_uses_the_agents_bar():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import sweep
-
-    assert (sweep.SOLVED_SCORE, sweep.SOLVED_WINDOW) == (A.SOLVED_SCORE, A.SOLVED_WINDOW)
-
-
 def test_ci_runs_the_readme_test_command():
     readme = (ROOT / "README.md").read_text()
     ci = (ROOT / ".ci" / "run").read_text()

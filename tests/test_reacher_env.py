@@ -458,6 +458,32 @@ def test_relabel_goals_draws_goals_as_a_reset_does():
     assert np.array_equal(R.relabel_goals(*again, np.random.default_rng(0), goal_speed=0.5), rewards)
 
 
+def test_goal_relabeller_pays_what_its_env_pays():
+    """Bound to an env of another goal size and speed, relabelled rewards are what that env's steps would pay."""
+    env = R.ReacherEnv(goal_size=3.0, goal_speed=0.5)
+    obs, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    rows = []
+    for _ in range(400):
+        a = np.clip(R.jacobian_controller(env.physics) + rng.normal(0, 0.3, 4), -1, 1).astype(np.float32)
+        obs2, r, *_ = env.step(a)
+        rows.append((obs, obs2, r))
+        obs = obs2
+    s, s2, r = (np.array(x) for x in zip(*rows, strict=True))
+    assert r.sum() > 0 and np.array_equal(R.step_rewards(s, s2, goal_size=3.0), r)  # the env's own pay
+    assert not np.array_equal(R.step_rewards(s, s2), r)  # the default goal size would pay otherwise
+    relabel = R.goal_relabeller(gym.wrappers.TimeLimit(env, 1000))
+    new, new2 = s.copy(), s2.copy()
+    rewards = relabel(new, new2, np.random.default_rng(1), 1.0)  # every goal near the hand: many touches
+    assert rewards.sum() > 0 and np.array_equal(rewards, R.step_rewards(new, new2, goal_size=3.0))
+    assert np.abs(new[:, 32]).max() <= 0.5  # speeds drawn at the env's goal_speed
+    assert R.goal_relabeller(R.ReacherVectorEnv(num_envs=2, goal_size=3.0)).keywords["goal_size"] == 3.0
+    with pytest.raises(TypeError, match="DoubleJointedArm"):
+        R.goal_relabeller(gym.make("Pendulum-v1"))
+    with pytest.raises(ValueError, match="deviation"):
+        R.goal_relabeller(R.ReacherEnv(deviation=0.1, deviation_freq=1.0))
+
+
 def test_step_rewards_reject_bad_shapes():
     with pytest.raises(ValueError, match=r"\(B, 33\)"):
         R.step_rewards(np.zeros((4, 33)), np.zeros((3, 33)))

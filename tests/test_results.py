@@ -117,7 +117,7 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
     stopped = dict(run(0, None), scores=[1.0] * 60 + [3.0] * 60, episodes_run=120, stopped=True, budget=300)
     solved = dict(run(1, 120), scores=[40.0] * 120, episodes_run=120, stopped=False, budget=200)
     data = {"a/seed0": stopped, "a/seed1": solved}
-    table = report_tables.curve_table(data, [("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
+    table = report_tables.curve_table(data, [report_tables.Row("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
     rows = table.splitlines()[2:]
     assert rows[0] == "| x: `a/seed0` | 1.00 | 1.80 | - | stopped by hand at 120 of 300 |"
     assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
@@ -130,8 +130,9 @@ def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration
             "a/seed2": dict(run(2, 120), episodes_run=120, best_mean100=30.0),
             "b/seed10": dict(run(10, None), episodes_run=200, best_mean100=15.52),
             "b/seed2": dict(run(2, 121), episodes_run=121, best_mean100=30.0)}
-    table = report_tables.paired_table(data, [("A", ["a/seed10", "a/seed2"]), ("B", ["b/seed2", "b/seed10"]),
-                                              ("C", ["c/seed2"])])
+    Row = report_tables.Row
+    table = report_tables.paired_table(data, [Row("A", ["a/seed10", "a/seed2"]), Row("B", ["b/seed2", "b/seed10"]),
+                                              Row("C", ["c/seed2"])])
     assert table.splitlines() == [
         "| seed | A | B | C |", "|---|---|---|---|",
         "| 2 | solved at 120 | solved at 121 | - |",
@@ -144,11 +145,15 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
     assert bench_budget.affordable(3.75, 8.0) == 128 and bench_budget.affordable(3.76, 8.0) == 127
     with pytest.raises(ValueError, match="seconds an episode must be > 0"):
         bench_budget.affordable(0.0, 8.0)
-    default = A.DDPGConfig.for_arms(1)
     assert bench_budget.VARIANTS["the default"] == {}
-    for name, fields in bench_budget.VARIANTS.items():
-        cfg = A.DDPGConfig.for_arms(1, **fields)  # a misspelt field or a bad value raises here
-        assert (cfg == default) == (name == "the default"), name
+    for arms in (1, 20):
+        default = A.DDPGConfig.for_arms(arms)
+        configs = {name: A.DDPGConfig.for_arms(arms, **fields) for name, fields in bench_budget.VARIANTS.items()}
+        # a misspelt field or a bad value raises above; apart from the default, a variant's fields set its name
+        assert all(cfg == default for name, cfg in configs.items() if name == "the default")
+    one = A.DDPGConfig()
+    assert bench_budget.VARIANTS["5 updates of batch 256 every 10 steps"] == dict(
+        learn_updates=one.learn_updates, batch_size=one.batch_size)
 
 
 def test_sweep_table_names_the_cpu_of_each_row_and_counts_runs_per_cpu_where_they_differ():
@@ -160,8 +165,9 @@ def test_sweep_table_names_the_cpu_of_each_row_and_counts_runs_per_cpu_where_the
     data = {f"a/seed{i}": dict(run(i, 120 + i, 10.0), machine=amd) for i in range(2)}
     data.update({"b/seed0": dict(run(0, 130, 5.0), machine=xeon), "b/seed1": dict(run(1, 140, 6.0), machine=amd),
                  "b/seed2": dict(run(2, 150, 7.0), machine=amd)})
-    rows = report_tables.sweep_table(data, [("A", ["a/seed0", "a/seed1"]),
-                                            ("B", ["b/seed0", "b/seed1", "b/seed2"])]).splitlines()
+    Row = report_tables.Row
+    rows = report_tables.sweep_table(data, [Row("A", ["a/seed0", "a/seed1"]),
+                                            Row("B", ["b/seed0", "b/seed1", "b/seed2"])]).splitlines()
     assert rows[0].endswith("| greedy eval | machine |") and rows[1].count("|") == rows[0].count("|")
     assert rows[2].endswith("| AMD EPYC |") and rows[2].count("|") == rows[0].count("|")
     assert rows[3].endswith("| AMD EPYC (2), Intel Xeon (1) |")
