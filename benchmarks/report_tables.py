@@ -63,9 +63,6 @@ class Row:
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
-        sys.path.insert(0, ROOT)
-        import agent
-
         cfg = agent.DDPGConfig.for_arms(self.arms, self.preset, seed=seed, **self.fields)
         return json.loads(json.dumps(dataclasses.asdict(cfg)))
 
@@ -299,9 +296,6 @@ def budget_table(data: dict) -> str:
 
 def archive_table(data: dict) -> str:
     """Runs of earlier sessions written by code (not typed in): what differed from today's ``ddpg`` preset, outcome."""
-    sys.path.insert(0, ROOT)
-    import agent
-
     lines = ["| run (`archive/runs/...`) | arms | differs from the `ddpg` preset | episodes 41-50 / 91-100 "
              "| outcome |", "|---|---|---|---|---|"]
     for key, e in sorted(data["archive"]["runs"].items()):
@@ -340,9 +334,6 @@ def by_goal_table(data: dict) -> str:
 
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
-    sys.path.insert(0, ROOT)
-    import agent
-
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
@@ -432,8 +423,6 @@ def headline_text(data: dict) -> str:
 
 def task_text() -> str:
     """Section 1's list: the observation, action, reward and bar, from reacher_env's constants."""
-    sys.path.insert(0, ROOT)
-    import agent
     import reacher_env as R
 
     return (f"- **Observation**: {R.OBS_SIZE} numbers: each segment's position, orientation quaternion, angular "
@@ -450,9 +439,6 @@ def task_text() -> str:
 
 def algorithm_text() -> str:
     """Section 2's pseudo-code, with the default's schedule and settings."""
-    sys.path.insert(0, ROOT)
-    import agent
-
     c = agent.DDPGConfig()
     return ("```\n"
             "initialise actor mu, critics Q1, Q2, targets mu' <- mu, Qi' <- Qi, replay buffer R\n"
@@ -603,6 +589,44 @@ def blocks(data: dict) -> dict[str, str]:
     return tables(data) | texts(data)
 
 
+def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
+    """A performance profile: the share of each row's seeds solved by episode N, with 95% bootstrap bands (rliable).
+
+    Saved as PNG, atomically. An unsolved seed never counts as solved, so a curve that ends below 1 shows it.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rliable import library as rly
+
+    runs = {r.name: solve_episodes(_runs(data, r)) for r in rows}
+    budget = max(summarise(_runs(data, r))["budget"] for r in rows)
+    episodes = np.arange(0, budget + 1)
+    np.random.seed(0)  # rliable's bootstrap draws from numpy's global generator: the same bands each time
+    # Solved by episode N: solve episode <= N, i.e. -episode >= -N (rliable counts scores above a threshold).
+    shares, bands = rly.create_performance_profile({k: -v[:, None] for k, v in runs.items()}, -episodes - 0.5)
+    fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+    for (name, share), colour in zip(shares.items(), ("tab:blue", "tab:orange", "tab:green", "tab:purple"),
+                                     strict=False):
+        ax.step(episodes, share, where="post", color=colour, lw=2, label=f"{name} ({len(runs[name])} seeds)")
+        ax.fill_between(episodes, bands[name][0], bands[name][1], step="post", color=colour, alpha=0.15)
+    ax.set_xlabel("episode N")
+    ax.set_ylabel("share of seeds solved by episode N")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    agent.atomic_write(path, lambda f: fig.savefig(f, format="png"))
+    plt.close(fig)
+
+
+PLOTS = {"seeds.png": ([DEFAULT_1ARM, PREVIOUS_1ARM], "One arm: the default and the previous default"),
+         "seeds_20arm.png": ([FINAL_20ARM, SCHEDULE_20ARM], "Twenty arms: the default and one arm's schedule")}
+"""The report's seed plots: file name, rows and title."""
+
+
 def render(report: str, generated: dict[str, str]) -> str:
     """``report`` with each generated block replaced by its text now; raises on an unknown name."""
     def swap(m: re.Match) -> str:
@@ -623,7 +647,11 @@ def main() -> None:
         with open(REPORT) as f:
             text = render(f.read(), generated)
         agent.atomic_write(REPORT, lambda f: f.write(text.encode()))
-        print(f"rewrote the generated blocks of {REPORT}")
+        with open(RESULTS) as f:
+            data = json.load(f)
+        for name, (rows, title) in PLOTS.items():
+            profile_plot(data, rows, os.path.join(ROOT, name), title)
+        print(f"rewrote the generated blocks of {REPORT} and the plots {', '.join(PLOTS)}")
         return
     for name, text in generated.items():
         print(f"<!-- {name} -->\n{text}\n")

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
+import report_tables as rt
 
 import agent as A
 import reacher_env
@@ -50,16 +51,8 @@ def test_notebook_committed_with_outputs_of_a_full_run():
     assert A.solved_at(NOTEBOOK_RUN["scores"]) == NOTEBOOK_RUN["solved_episode"]
 
 
-def _report_tables():
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import report_tables
-
-    return report_tables
-
-
 def test_report_blocks_are_what_the_script_makes_now():
     """Every table and every paragraph with figures in Report.md is what report_tables.py writes from results.json."""
-    rt = _report_tables()
     generated = rt.blocks(RESULTS)
     found = {m.group(3): m.group(4) for m in rt.BLOCK.finditer(REPORT)}
     assert set(found) == set(generated), "Report.md lacks a generated block, or names an unknown one"
@@ -83,7 +76,6 @@ def test_every_report_row_ran_the_config_it_names():
     Fields added since a run are not compared (it could not record them); a field removed since must have held
     the value today's code behaves as. The rows naming today's defaults name them with no field changed.
     """
-    rt = _report_tables()
     import sweep
 
     for row in rt.ROWS:

@@ -9,13 +9,12 @@ import sys
 from pathlib import Path
 
 import pytest
+import sweep
 
 import agent as A
 import results
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import sweep  # noqa: E402
 
 
 def test_provenance_names_command_commit_date_and_machine():
