@@ -81,9 +81,9 @@ DEFAULT_1ARM = Row("default, one arm", run_keys("tuning", 1, "_u5b256", list(ran
 # A cheaper candidate: the same schedule with networks of 128/64. It failed its first seed, so it stopped there.
 SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
                  fields=dict(actor_units=(128, 64), critic_units=(128, 64)))
-# Twenty arms on one arm's schedule (the twenty-arm default keeps the previous one).
-SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256",
-                                                                                      list(range(5))),
+# Twenty arms on one arm's schedule: seed 0 failed, so seed 1 was stopped by hand (flagged) and the probe ended;
+# the twenty-arm default keeps the previous schedule.
+SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256", [0, 1]),
                      arms=20, fields=dict(learn_updates=5, batch_size=256))
 # The previous default (twin critics, the previous schedule), seeds 0-13: its twin-critic probe on the AMD EPYC of
 # earlier sessions (seeds 10, 2, 1, 9, 0, 3-7, in that order), then seeds 8 and 11-13 on an Intel Xeon.
@@ -513,7 +513,21 @@ def schedules_text(data: dict) -> str:
             f"default's episodes take at its seconds an episode on the {machine}: more episodes, fewer minutes. "
             f"The same schedule with networks of 128/64 ({seconds_an_episode([small]):.2f} s an episode) never "
             f"took off on seed {small['seed']} (best trailing mean {small['best_mean100']:.2f} in "
-            f"{small['episodes_run']} episodes), so it stopped there.")
+            f"{small['episodes_run']} episodes), so it stopped there. " + _twenty_arm_schedule(data))
+
+
+def _twenty_arm_schedule(data: dict) -> str:
+    """The sentence on twenty arms under one arm's schedule."""
+    runs = sorted(_runs(data, SCHEDULE_20ARM), key=lambda e: e["seed"])
+    default = _runs(data, FINAL_20ARM.seeds(*(e["seed"] for e in runs)))
+    parts = [f"seed {e['seed']} " + (f"solved at {e['solved_episode']}" if e["solved_episode"] is not None else
+                                     (f"stopped by hand at {e['episodes_run']}" if e["stopped"]
+                                      else f"not solved in {e['episodes_run']}")
+                                     + f" (best trailing mean {e['best_mean100']:.2f})") for e in runs]
+    solved = ", ".join(f"{d['seed']} at {d['solved_episode']}" for d in sorted(default, key=lambda e: e["seed"]))
+    return (f"Twenty arms on it took {seconds_an_episode(runs):.2f} s an episode but learnt slower: "
+            f"{' and '.join(parts)}, where the twenty-arm default solved seeds {solved}; twenty arms keep the "
+            "previous schedule.")
 
 
 def ablation_text(data: dict) -> str:
