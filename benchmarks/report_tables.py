@@ -408,17 +408,20 @@ def _machine(entries: list[dict]) -> str:
 def headline_text(data: dict) -> str:
     """The report's first paragraph: how the default did, one arm and twenty, with the notebook's run."""
     one, twenty, nb = _runs(data, DEFAULT_1ARM), _runs(data, FINAL_20ARM), data["notebook"]
-    a, s = aggregates(one), summarise(one)
-    a20 = aggregates(twenty)
-    return (f"**Headline.** DDPG with goal relabelling and twin critics solved one arm on **{a['solved']} of "
+    a, s, a20 = aggregates(one), summarise(one), aggregates(twenty)
+    c = agent.DDPGConfig()
+    seeds = _seeds_text(one)
+    return (f"**Headline.** DDPG with goal relabelling and twin critics, learning {c.learn_updates} times from "
+            f"batches of {c.batch_size} every {c.learn_every} steps, solved one arm on **{a['solved']} of "
             f"{a['runs']} seeds** within {s['budget']} episodes: median **{_fmt(a['median'])} episodes** (95% "
-            f"interval {_interval(a['median_ci'])}), interquartile mean {a['iqm']:.0f} "
-            f"({_interval(a['iqm_ci'])}), worst {_fmt(a['worst'])}; the original report solved at 264. Each run "
-            f"took {s['median_minutes']:.1f} minutes at the median on a 2-core {_machine(one)}, two seeds side by "
-            f"side on one thread each. Twenty arms, with TD3's three tricks, solved {a20['solved']} of "
-            f"{a20['runs']} seeds within {summarise(twenty)['budget']}, median {_fmt(a20['median'])}. The notebook's "
-            f"own run solved at {nb['solved_episode']} episodes in {nb['solved_minutes']:.1f} minutes. These are "
-            "the tuning seeds (0-13) on which the configuration was chosen; seeds nobody tuned on are still to run.")
+            f"bootstrap interval {_interval(a['median_ci'])}), interquartile mean {a['iqm']:.0f} "
+            f"({_interval(a['iqm_ci'])}), worst {_fmt(a['worst'])}; the original report solved at 264. The median "
+            f"run took **{s['median_minutes']:.1f} minutes** on a 2-core {_machine(one)} (two seeds side by side, "
+            f"one thread each); the notebook's run, alone, solved at episode {nb['solved_episode']} in "
+            f"{nb['solved_minutes']:.1f} minutes. Twenty arms, with TD3's three tricks on the previous schedule, "
+            f"solved {a20['solved']} of {a20['runs']} seeds within {summarise(twenty)['budget']} episodes, median "
+            f"{_fmt(a20['median'])} (interquartile mean {a20['iqm']:.0f}). All of these are tuning seeds: the "
+            f"one-arm schedule was chosen on seeds {seeds}; runs on seeds nobody tuned on are still to come.")
 
 
 def task_text() -> str:
@@ -575,7 +578,20 @@ def speed_text(data: dict) -> str:
             f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms: the rest is "
             f"a fixed cost of each of the update's calls. A whole episode alone on one thread costs "
             f"{now['seconds']:.2f} s with the default's schedule against {before['seconds']:.2f} with the previous "
-            f"one ({before['seconds'] / now['seconds']:.2f}x).")
+            f"one ({before['seconds'] / now['seconds']:.2f}x). " + _harness_sentence(data))
+
+
+HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
+    "harness/throughput/1arm_after/jobs2/seeds50-51"
+"""The sweep harness on the same two seeds, before this schedule and code (an earlier commit's checkout) and after."""
+
+
+def _harness_sentence(data: dict) -> str:
+    before, after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
+    return (f"The sweep harness, two seeds side by side ({after['episodes'] // 2} episodes each, the same seeds, "
+            f"one after the other on the {cpu_name(after['machine'])}), ran {after['episodes_per_hour']:.0f} "
+            f"episodes an hour against {before['episodes_per_hour']:.0f} with the code and default before "
+            f"({after['episodes_per_hour'] / before['episodes_per_hour']:.2f}x).")
 
 
 def profile_text(data: dict) -> str:
