@@ -496,24 +496,27 @@ def schedules_text(data: dict) -> str:
     """Section 5's paragraph on the schedule: the default's against the previous one's, on one machine."""
     new, old = _runs(data, DEFAULT_1ARM), _runs(data, PREVIOUS_1ARM.seeds(*range(5)))
     machine = _machine(new)
-    old_here = [e for e in _runs(data, PREVIOUS_1ARM) if cpu_name(e["machine"]) == machine]
     c, p = agent.DDPGConfig(), agent.DDPGConfig(**PREVIOUS_SCHEDULE)
     sn, so = summarise(new), summarise(old)
-    secs_new, secs_old = seconds_an_episode(new), seconds_an_episode(old_here)
-    # The previous default's seeds 0-4 ran on another machine: their minutes here are episodes x seconds here.
-    old_minutes = solve_episodes(old) * secs_old / 60
+    budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
+    ratio = budget["15 updates of batch 128 every 10 steps"]["seconds"] / budget["the default"]["seconds"]
+    secs_new = seconds_an_episode(new)
+    # The previous default's seeds 0-4 ran on another machine: here, their episodes at its seconds an episode,
+    # the default's times the ratio that bench_budget measured of the two schedules side by side.
+    old_minutes = solve_episodes(old) * secs_new * ratio / 60
     (small,) = _runs(data, SMALL_1ARM)
     return (f"**The schedule.** The default learns {c.learn_updates} times from batches of {c.batch_size} every "
             f"{c.learn_every} steps, where the previous default learnt {p.learn_updates} times from batches of "
             f"{p.batch_size}: two thirds of the samples in a third of the updates, so an update's fixed cost is "
-            f"paid a third as often. On the {machine}, two seeds side by side, an episode took {secs_new:.2f} s "
-            f"against the previous default's {secs_old:.2f} (its {len(old_here)} runs there). On tuning seeds 0-4 "
-            f"it solved {sn['solved']} of {sn['runs']} at a median of {_fmt(sn['median_episodes'])} episodes "
-            f"(worst {_fmt(sn['worst_episodes'])}) against the previous default's {_fmt(so['median_episodes'])} "
-            f"(worst {_fmt(so['worst_episodes'])}, run on the AMD EPYC), and in a median of "
-            f"{sn['median_minutes']:.1f} minutes (worst {max(e['solved_minutes'] or math.inf for e in new):.1f}) "
-            f"against the {float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous "
-            f"default's episodes take at its seconds an episode on the {machine}: more episodes, fewer minutes. "
+            f"paid a third as often. On the {machine} an episode took {secs_new:.2f} s (two seeds side by side), "
+            f"and the previous schedule {ratio:.2f}x as long (`bench_budget`, the two timed in turns). On tuning "
+            f"seeds 0-4 the default solved {sn['solved']} of {sn['runs']} at a median of "
+            f"{_fmt(sn['median_episodes'])} episodes (worst {_fmt(sn['worst_episodes'])}) against the previous "
+            f"default's {_fmt(so['median_episodes'])} (worst {_fmt(so['worst_episodes'])}, run on the AMD EPYC), "
+            f"and in a median of {sn['median_minutes']:.1f} minutes (worst "
+            f"{max(e['solved_minutes'] or math.inf for e in new):.1f}) against the "
+            f"{float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous default's "
+            f"episodes take at its cost here: more episodes, fewer minutes. "
             f"The same schedule with networks of 128/64 ({seconds_an_episode([small]):.2f} s an episode) never "
             f"took off on seed {small['seed']} (best trailing mean {small['best_mean100']:.2f} in "
             f"{small['episodes_run']} episodes), so it stopped there. " + _twenty_arm_schedule(data))
