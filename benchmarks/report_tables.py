@@ -337,9 +337,7 @@ def tables(data: dict) -> dict[str, str]:
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
-        "headline": sweep_table(data, [DEFAULT_1ARM, FINAL_20ARM]),
-        "schedules": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), SCHEDULE_20ARM,
-                                        FINAL_20ARM.seeds(*range(5))]),
+        "headline": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), FINAL_20ARM, SCHEDULE_20ARM]),
         "schedule_seeds": paired_table(data, [PREVIOUS_1ARM, DEFAULT_1ARM]),
         "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
@@ -470,16 +468,15 @@ def notebook_text(data: dict) -> str:
     return (f"The notebook's run (one arm, seed {nb['seed']}, {cfg['learn_updates']} updates of batch "
             f"{cfg['batch_size']} every {cfg['learn_every']} steps): solved at **{nb['solved_episode']} "
             f"episodes**, after {nb['solved_minutes']:.2f} minutes of training ({cpu_name(nb['machine'])}, "
-            f"{nb['machine'].split(' with ')[-1]}, alone on the machine). Seeds repeat only on one machine.")
+            f"{nb['machine'].split(' with ')[-1]}, alone).")
 
 
 def baselines_text(data: dict) -> str:
     """Section 1's floor and ceiling: random play and the hand-written controller, from the notebook's run."""
     nb = data["notebook"]
     n = nb.get("baseline_episodes", 5)
-    return (f"In the notebook's run, over {n} episodes each, a random policy scores {nb['random_mean']:.2f} an "
-            f"episode and a hand-written Jacobian-transpose controller {nb['controller_mean']:.2f}: 30 is a real "
-            "bar, below what the arm can do.")
+    return (f"Over {n} episodes each (the notebook's run), a random policy scores {nb['random_mean']:.2f} and a "
+            f"hand-written Jacobian-transpose controller {nb['controller_mean']:.2f}: 30 is a real bar.")
 
 
 def weights_text(data: dict) -> str:
@@ -516,24 +513,18 @@ def schedules_text(data: dict) -> str:
             f"and in a median of {sn['median_minutes']:.1f} minutes (worst "
             f"{max(e['solved_minutes'] or math.inf for e in new):.1f}) against the "
             f"{float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous default's "
-            f"episodes take at its cost here: more episodes, fewer minutes. "
-            f"The same schedule with networks of 128/64 ({seconds_an_episode([small]):.2f} s an episode) never "
-            f"took off on seed {small['seed']} (best trailing mean {small['best_mean100']:.2f} in "
-            f"{small['episodes_run']} episodes), so it stopped there. " + _twenty_arm_schedule(data))
+            f"episodes take at its cost here: more episodes, fewer minutes. With networks of 128/64 as well it "
+            f"never took off (seed {small['seed']}: best trailing mean {small['best_mean100']:.2f}). "
+            + _twenty_arm_schedule(data))
 
 
 def _twenty_arm_schedule(data: dict) -> str:
     """The sentence on twenty arms under one arm's schedule."""
     runs = sorted(_runs(data, SCHEDULE_20ARM), key=lambda e: e["seed"])
-    default = _runs(data, FINAL_20ARM.seeds(*(e["seed"] for e in runs)))
-    parts = [f"seed {e['seed']} " + (f"solved at {e['solved_episode']}" if e["solved_episode"] is not None else
-                                     (f"stopped by hand at {e['episodes_run']}" if e["stopped"]
-                                      else f"not solved in {e['episodes_run']}")
-                                     + f" (best trailing mean {e['best_mean100']:.2f})") for e in runs]
-    solved = ", ".join(f"{d['seed']} at {d['solved_episode']}" for d in sorted(default, key=lambda e: e["seed"]))
-    return (f"Twenty arms on it took {seconds_an_episode(runs):.2f} s an episode but learnt slower: "
-            f"{' and '.join(parts)}, where the twenty-arm default solved seeds {solved}; twenty arms keep the "
-            "previous schedule.")
+    bests = " and ".join(f"{e['best_mean100']:.2f} in {e['episodes_run']}" + (" (stopped by hand)" if e["stopped"]
+                                                                                 else "") for e in runs)
+    return (f"Twenty arms on it ({seconds_an_episode(runs):.2f} s an episode) solved {summarise(runs)['solved']} of "
+            f"{len(runs)} seeds (best trailing means {bests} episodes), so twenty arms keep the previous schedule.")
 
 
 def ablation_text(data: dict) -> str:
@@ -552,13 +543,14 @@ def ablation_text(data: dict) -> str:
 def compare_text(data: dict) -> str:
     """The sentence under the published results: where our medians fall."""
     one, twenty = summarise(_runs(data, DEFAULT_1ARM)), summarise(_runs(data, FINAL_20ARM))
+    beat = ("every seed solved before the best public one-arm result (197)" if one["worst_episodes"] < 197
+            else f"its worst seed ({_fmt(one['worst_episodes'])}) solved later than the best public one-arm result "
+                 "(197)")
+    within = "within" if 100 <= twenty["median_episodes"] <= 132 else "outside"
     return (f"Our one-arm median of {_fmt(one['median_episodes'])} episodes over {one['runs']} tuning seeds is "
-            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and its worst seed "
-            f"({_fmt(one['worst_episodes'])}) solved before the best public one-arm result (197) did"
-            + ("" if one["worst_episodes"] < 197 else " not") + f"; twenty arms' median of "
-            f"{_fmt(twenty['median_episodes'])} over {twenty['runs']} seeds is "
-            + ("within" if 100 <= twenty["median_episodes"] <= 132 else "outside")
-            + " the public range (100 to 132).")
+            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and {beat}; twenty arms' "
+            f"median of {_fmt(twenty['median_episodes'])} over {twenty['runs']} seeds is {within} the public range "
+            "(100 to 132).")
 
 
 SPEED_KEY = "speed/learner_phases_1thread"
@@ -574,14 +566,16 @@ def speed_text(data: dict) -> str:
     floor = rows["ms an update, default config (baseline: its matrix products alone, a floor)"]
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
-    return (f"**An update's cost.** The same maths for less (flat weight vectors, one standardisation a learning "
-            f"phase) made an update of the default config {default['ratio']:.2f}x as fast as the code before it "
-            f"({default['ours']:.2f} ms against {default['baseline']:.2f}, side by side in one process, one thread, "
+    return (f"**An update's cost.** The same maths for less (flat weight vectors, one standardisation a phase) "
+            f"made an update of the default config {default['ratio']:.2f}x as fast as commit "
+            f"{e['baseline'][:7]}'s ({default['ours']:.2f} ms against {default['baseline']:.2f}, side by side in one "
+            "process, one thread, "
             f"on the {cpu_name(e['machine'])}; the `ddpg` config {ddpg['ratio']:.2f}x, and {template['ratio']:.2f}x "
-            f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms: the rest is "
-            f"a fixed cost of each of the update's calls. A whole episode alone on one thread costs "
-            f"{now['seconds']:.2f} s with the default's schedule against {before['seconds']:.2f} with the previous "
-            f"one ({before['seconds'] / now['seconds']:.2f}x). " + _harness_sentence(data))
+            f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms; the rest is "
+            "the elementwise ops, the optimiser and the cost of each call (appendix A's profile). A whole "
+            f"episode alone on one thread costs {now['seconds']:.2f} s with the default's schedule against "
+            f"{before['seconds']:.2f} with the previous one ({before['seconds'] / now['seconds']:.2f}x). "
+            + _harness_sentence(data))
 
 
 HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
@@ -591,9 +585,9 @@ HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51
 
 def _harness_sentence(data: dict) -> str:
     before, after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
-    return (f"The sweep harness, two seeds side by side ({after['episodes'] // 2} episodes each, the same seeds, "
-            f"one after the other on the {cpu_name(after['machine'])}), ran {after['episodes_per_hour']:.0f} "
-            f"episodes an hour against {before['episodes_per_hour']:.0f} with the code and default before "
+    return (f"The sweep harness (two seeds side by side, {after['episodes'] // 2} episodes each) ran "
+            f"{after['episodes_per_hour']:.0f} episodes an hour against {before['episodes_per_hour']:.0f} with the "
+            f"code and default before, on the same seeds "
             f"({after['episodes_per_hour'] / before['episodes_per_hour']:.2f}x).")
 
 
@@ -611,15 +605,18 @@ def profile_text(data: dict) -> str:
 
 def texts(data: dict) -> dict[str, str]:
     """Every generated paragraph by name."""
-    return {"headline": headline_text(data), "task": task_text(), "baselines": baselines_text(data),
+    return {"lead": headline_text(data), "task": task_text(), "baselines": baselines_text(data),
             "algorithm": algorithm_text(), "notebook": notebook_text(data), "weights": weights_text(data),
-            "schedules": schedules_text(data), "ablation": ablation_text(data), "compare": compare_text(data),
-            "speed": speed_text(data), "profile": profile_text(data)}
+            "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
+            "compare": compare_text(data), "speed_text": speed_text(data), "profile": profile_text(data)}
 
 
 def blocks(data: dict) -> dict[str, str]:
-    """Every generated block of Report.md by name: the tables and the paragraphs."""
-    return tables(data) | texts(data)
+    """Every generated block of Report.md by name: the tables and the paragraphs (no name is both)."""
+    made, said = tables(data), texts(data)
+    if set(made) & set(said):
+        raise ValueError(f"a table and a paragraph share a name: {sorted(set(made) & set(said))}")
+    return made | said
 
 
 def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
