@@ -355,6 +355,7 @@ def tables(data: dict) -> dict[str, str]:
         "speed": speed_table(data),
         "budget": budget_table(data),
         "archive": archive_table(data),
+        "physics": physics_table(),
     }
 
 
@@ -603,12 +604,53 @@ def profile_text(data: dict) -> str:
     return "\n".join(lines)
 
 
+def report_preset_text() -> str:
+    """Appendix A's description of the ``report`` preset, from its config."""
+    r = agent.DDPGConfig.report()
+    return (f"The original report's settings (the `report` preset, `DDPGConfig.report()`: {r.learn_updates} updates "
+            f"of batch {r.batch_size} every {r.learn_every} steps, constant sigma {r.ou_sigma:g}, raw observations, "
+            "learning from the first full batch; where the report's text and table disagree we took the text), and "
+            "probes of why it stalls: each gives it one of the `ddpg` preset's settings, on seed 0:")
+
+
+def budget_text() -> str:
+    """Appendix A's caption of the budget table, with the targets it measures against."""
+    import bench_budget
+
+    t = bench_budget.TARGET_MINUTES
+    return ("What a whole training episode costs (`benchmarks/bench_budget.py`: alone, one torch thread, the fastest "
+            "of its timed episodes, the variants in turns), and the episodes the target's minutes afford at that "
+            f"cost (the targets: a median of {t[1]:g} minutes to solve one arm, {t[20]:g} for twenty, on a 2-core "
+            "machine):")
+
+
+def physics_table() -> str:
+    """Appendix B: how our arm differs from the Unity one (ours from reacher_env's constants)."""
+    import reacher_env as R
+
+    rows = [("axes", "y up, left-handed", "z up, right-handed; Unity (x, y, z) is our (x, z, y)"),
+            ("quaternion order", "x, y, z, w", "w, x, y, z (MuJoCo's)"),
+            ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)",
+             "the hand relative to the shoulder"),
+            ("speed bound", "angular drag 0.05, each body's angular speed at most 7 rad/s",
+             f"hinge damping {R.JOINT_DAMPING:g}, armature {R.JOINT_ARMATURE:g}, each hinge's speed at most "
+             f"{R.MAX_JOINT_SPEED:g} rad/s"),
+            ("joints", "PhysX joints with twist locked", "two hinges per segment"),
+            ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {R.TICK:g} s tick"),
+            ("goal motion", "a script moves it every tick",
+             "it rides a frictionless turntable spun at the drawn speed"),
+            ("goal on touch", "a `goalOn` sphere shows", "the goal turns green")]
+    return "\n".join(["| what | Unity ML-Agents 0.4 | here |", "|---|---|---|"]
+                      + [f"| {a} | {b} | {c} |" for a, b, c in rows])
+
+
 def texts(data: dict) -> dict[str, str]:
     """Every generated paragraph by name."""
     return {"lead": headline_text(data), "task": task_text(), "baselines": baselines_text(data),
             "algorithm": algorithm_text(), "notebook": notebook_text(data), "weights": weights_text(data),
             "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
-            "compare": compare_text(data), "speed_text": speed_text(data), "profile": profile_text(data)}
+            "compare": compare_text(data), "speed_text": speed_text(data), "profile": profile_text(data),
+            "report_preset_text": report_preset_text(), "budget_text": budget_text()}
 
 
 def blocks(data: dict) -> dict[str, str]:

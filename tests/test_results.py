@@ -170,3 +170,29 @@ def test_sweep_table_names_the_cpu_of_each_row_and_counts_runs_per_cpu_where_the
     assert rows[0].endswith("| greedy eval | machine |") and rows[1].count("|") == rows[0].count("|")
     assert rows[2].endswith("| AMD EPYC |") and rows[2].count("|") == rows[0].count("|")
     assert rows[3].endswith("| AMD EPYC (2), Intel Xeon (1) |")
+
+
+def test_the_report_reproduction_puts_the_templates_quirks_back():
+    """reproduce_report's agent: uniform OU increments, fan-out init, the time limit terminal, the report's settings."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    import reacher_env
+    import reproduce_report as rr
+
+    agent = rr.template_agent("table", seed=3)
+    cfg = agent.config
+    assert (cfg.learn_every, cfg.ou_sigma) == (4, 0.01) and cfg.learn_updates == 20 and not cfg.normalize_obs
+    assert cfg == A.DDPGConfig.report(seed=3, learn_every=4, ou_sigma=0.01)
+    noise = rr.UniformOUNoise((4,), seed=0, sigma=0.2)
+    draws = np.array([noise.sample() for _ in range(2000)])
+    assert draws[500:].mean() > 0.5  # increments in [0, 1): the mean drifts to sigma * 0.5 / theta, about 0.67
+    fc2 = agent.actor.fc2  # 256 -> 128: the template's bound is 1/sqrt(128), not 1/sqrt(256)
+    assert fc2.weight.abs().max() > 1 / np.sqrt(256) and fc2.weight.abs().max() <= 1 / np.sqrt(128)
+    assert torch.equal(agent.actor.fc1.weight, agent.actor_target.fc1.weight)
+    assert torch.equal(agent.critic.fc2.weight, agent.critic_target.fc2.weight)
+    env = rr.TimeLimitIsTerminal(gym.make(reacher_env.ENV_ID, max_episode_steps=3))
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(4, np.float32))[2:4] for _ in range(3)]
+    assert ends == [(False, False), (False, False), (True, False)]  # the cut reported as a termination
