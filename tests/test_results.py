@@ -176,10 +176,10 @@ def test_the_report_reproduction_puts_the_templates_quirks_back():
     """reproduce_report's agent: uniform OU increments, fan-out init, the time limit terminal, the report's settings."""
     import gymnasium as gym
     import numpy as np
+    import reproduce_report as rr
     import torch
 
     import reacher_env
-    import reproduce_report as rr
 
     agent = rr.template_agent("table", seed=3)
     cfg = agent.config
