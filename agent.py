@@ -1,11 +1,15 @@
 """DDPG agent (Lillicrap et al. 2015, arXiv:1509.02971) for one arm or N arms.
 
 Works with any Gymnasium env with a Box observation (S,) and a Box action (A,)
-in [-1, 1], or any Gymnasium vector env of such envs. Pieces:
+in [-1, 1], or any Gymnasium vector env of such envs. The default config
+relabels goals, which needs the env's relabel function
+(``reacher_env.goal_relabeller(env)`` for this project's arm): without one,
+``Agent`` raises an error that says what to pass, and a config with
+``relabel_share=0`` (e.g. the ``ddpg`` preset) runs on any such env. Pieces:
 
 - :class:`DDPGConfig`: every hyperparameter, printable as a Markdown table.
 - :class:`ReplayBuffer`: a preallocated numpy ring buffer; it can hand a share of each
-  batch to a goal-relabelling function (``DDPGConfig.relabel_share``, 0.8 by default).
+  batch to a goal-relabelling function (``DDPGConfig.relabel_share``).
 - :class:`OUNoise`: Ornstein-Uhlenbeck exploration noise, one process per arm.
 - :class:`Agent`: act, store and learn, save and load.
 - :func:`train` and :func:`evaluate`: the loops the notebook calls.
