@@ -24,19 +24,17 @@ import argparse
 import dataclasses
 import math
 import os
-import sys
 import time
 from typing import Any
 
+import torch
+from bench_solve import make_env
+
+import agent as A
+import reacher_env
+import results
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [ROOT, os.path.join(ROOT, "benchmarks")]
-
-import torch  # noqa: E402
-from bench_solve import make_env  # noqa: E402
-
-import agent as A  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
 
 TARGET_MINUTES = {1: 6.0, 20: 4.0}
 """The median minutes to solve aimed at, on a 2-core machine: one arm, twenty arms."""

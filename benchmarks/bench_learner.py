@@ -38,15 +38,13 @@ import time
 from collections import deque, namedtuple
 from types import ModuleType
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import numpy as np
+import torch
+import torch.nn.functional as F
 
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-import torch.nn.functional as F  # noqa: E402
-
-import agent as A  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
+import agent as A
+import reacher_env
+import results
 
 S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])

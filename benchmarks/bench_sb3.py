@@ -17,14 +17,12 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import gymnasium as gym
+import torch
 
-import gymnasium as gym  # noqa: E402
-import torch  # noqa: E402
-
-import agent as A  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
+import agent as A
+import reacher_env
+import results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -20,16 +20,14 @@ import os
 import signal
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import gymnasium as gym
+import torch
+from torch import nn
 
-import gymnasium as gym  # noqa: E402
-import torch  # noqa: E402
-from torch import nn  # noqa: E402
-
-import agent as A  # noqa: E402
-import model  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
+import agent as A
+import model
+import reacher_env
+import results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -20,19 +20,15 @@ import json
 import math
 import os
 import re
-import sys
 from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from sweep import _fmt, find_entry, load_entries, run_keys, summarise, summary_row, trailing_means
 
-sys.path[:0] = [os.path.dirname(os.path.abspath(__file__)), os.path.dirname(os.path.dirname(os.path.abspath(__file__)))]
-
-from sweep import _fmt, find_entry, load_entries, run_keys, summarise, summary_row, trailing_means  # noqa: E402
-
-import agent  # noqa: E402
+import agent
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")

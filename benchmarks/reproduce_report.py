@@ -30,15 +30,13 @@ import os
 import signal
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import gymnasium as gym
+import numpy as np
+import torch
 
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-
-import agent as A  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
+import agent as A
+import reacher_env
+import results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VARIANTS: dict[str, dict] = {

@@ -14,17 +14,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import gymnasium as gym
+import numpy as np
 
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-
-import agent as A  # noqa: E402
-import reacher_env  # noqa: E402
-import results  # noqa: E402
-from model import Actor  # noqa: E402
+import agent as A
+import reacher_env
+import results
+from model import Actor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -29,10 +29,9 @@ import time
 
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
+from agent import SOLVED_SCORE, SOLVED_WINDOW, atomic_write, trailing_means
 
-from agent import SOLVED_SCORE, SOLVED_WINDOW, atomic_write, trailing_means  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],

@@ -80,9 +80,9 @@ def test_a_killed_sweep_stops_its_running_seeds_and_starts_no_more(tmp_path):
 
     script = tmp_path / "fake_bench.py"
     script.write_text(FAKE_SEED_RUN)
-    code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import sweep; "
+    code = ("import sweep; "
             f"sweep.run_seeds([0, 1, 2], 2, ['--out', {str(tmp_path)!r}], script={str(script)!r})")
-    proc = subprocess.Popen([sys.executable, "-c", code])
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT / "benchmarks")  # -c imports from its cwd
     deadline = time.monotonic() + 30
     while not all((tmp_path / f"started{s}").exists() for s in (0, 1)):
         assert time.monotonic() < deadline, "the sweep did not start two seeds"
