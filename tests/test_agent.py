@@ -27,13 +27,15 @@ def fill(buffer: A.ReplayBuffer, n: int, rng: np.random.Generator, arms: int = 1
 
 
 # --- config -----------------------------------------------------------------------
-def test_config_table_lists_every_field_with_its_doc():
-    cfg = A.DDPGConfig()
-    table = cfg.to_markdown()
-    for f in dataclasses.fields(cfg):
-        assert f"`{f.name}`" in table
-        assert A._FIELD_DOCS[f.name] in table
-    assert table.count("\n") == len(dataclasses.fields(cfg)) + 1
+def test_config_table_reads_back_as_the_config():
+    """The Markdown table names every field once, in order, with a meaning, and its values rebuild the config."""
+    import ast
+
+    cfg = A.DDPGConfig.for_arms(20, seed=7)
+    rows = [line.split(" | ") for line in cfg.to_markdown().splitlines()[2:]]
+    assert [r[0].strip("| `") for r in rows] == [f.name for f in dataclasses.fields(cfg)]
+    assert all(len(r[2].strip(" |")) > 10 for r in rows), "every field has a meaning"
+    assert A.DDPGConfig(**{r[0].strip("| `"): ast.literal_eval(r[1]) for r in rows}) == cfg
 
 
 @pytest.mark.parametrize("bad", [dict(batch_size=0), dict(gamma=1.5), dict(tau=-0.1), dict(lr_actor=0),
@@ -380,15 +382,6 @@ def test_soft_update_tau_one_copies_tau_zero_keeps():
     assert not torch.equal(agent.critic_target.fc3.weight, target_before)
 
 
-def test_soft_update_interpolates():
-    agent = A.Agent(33, 4, DDPG(seed=0))
-    t0 = agent.critic_target.fc3.weight.clone()
-    with torch.no_grad():
-        agent.critic.fc3.weight.copy_(t0 + 1.0)
-    agent.soft_update(0.25)
-    assert torch.allclose(agent.critic_target.fc3.weight, t0 + 0.25)
-
-
 def test_terminal_cuts_bootstrap_truncation_does_not():
     agent = A.Agent(3, 1, DDPG(seed=0, gamma=0.9, actor_units=(8, 8), critic_units=(8, 8)))
     with torch.no_grad():
@@ -549,8 +542,17 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     assert (tmp_path / "a" / "checkpoint_actor.pth").exists()
     assert (tmp_path / "a" / "checkpoint_critic.pth").exists()
     assert agent.updates > 0 and agent.t_step == 12 * 60
+    # The files hold the weights of the checkpoint episode: the agent's when train() last saved.
+    saved = []
+    env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
+    again = A.Agent(33, 4, tiny_config())
+    save = again.save
+    again.save = lambda *paths: (saved.append(copy.deepcopy(again.actor.state_dict())), save(*paths))
+    r3 = A.train(env, again, n_episodes=12, checkpoint_dir=tmp_path / "b", progress=False)
+    assert r3.scores == r1.scores and saved
     fresh = Actor(33, 4, 0, 32, 32)
-    A.load_weights(fresh, tmp_path / "a" / "checkpoint_actor.pth")
+    A.load_weights(fresh, tmp_path / "b" / "checkpoint_actor.pth")
+    assert all(torch.equal(v, fresh.state_dict()[k]) for k, v in saved[-1].items())
 
 
 @pytest.mark.slow

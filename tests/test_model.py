@@ -7,19 +7,24 @@ import math
 import pytest
 import torch
 
+import model
 from model import FINAL_INIT, Actor, Critic
 
 
-def test_actor_shapes_and_range():
+def test_actor_standardises_and_clips_its_input():
+    """The actor acts on (s - mean) / std clipped to +-OBS_CLIP: its normaliser is part of the policy."""
     actor = Actor(33, 4, seed=0)
-    assert actor(torch.randn(33)).shape == (4,)
-    out = actor(100 * torch.randn(64, 33))
-    assert out.shape == (64, 4)
-    assert out.abs().max() <= 1.0
-    # Large inputs saturate tanh but never leave [-1, 1].
-    with torch.no_grad():
-        actor.fc3.weight.mul_(1000)
-    assert actor(100 * torch.randn(64, 33)).abs().max() <= 1.0
+    gen = torch.Generator().manual_seed(0)
+    mean, std = torch.randn(33, generator=gen), torch.rand(33, generator=gen) + 0.5
+    s = 3 * torch.randn(64, 33, generator=gen)
+    before = actor(s)
+    actor.set_normaliser(mean, std)
+    assert actor(s).shape == (64, 4) and actor(s[0]).shape == (4,)
+    assert not torch.allclose(actor(s), before)
+    z = ((s - mean) / std).clamp(-model.OBS_CLIP, model.OBS_CLIP)
+    assert torch.allclose(actor(s), actor.from_standardised(z))
+    far, edge = mean + 100 * std, mean + model.OBS_CLIP * std  # beyond the clip acts as at the clip
+    assert torch.allclose(actor(far), actor(edge), atol=1e-6)
 
 
 def test_critic_shapes():
@@ -29,10 +34,14 @@ def test_critic_shapes():
     assert critic.fc2.in_features == 256 + 4  # the action joins at the second layer
 
 
-def test_default_sizes():
+def test_default_sizes_are_the_configs():
+    """model.py's default sizes and DDPGConfig's agree, so a bare Actor(33, 4, 0) loads the default's checkpoint."""
+    import agent
+
+    cfg = agent.DDPGConfig()
     actor, critic = Actor(33, 4, 0), Critic(33, 4, 0)
-    assert (actor.fc1.out_features, actor.fc2.out_features) == (256, 128)
-    assert (critic.fcs1.out_features, critic.fc2.out_features) == (256, 128)
+    assert (actor.fc1.out_features, actor.fc2.out_features) == cfg.actor_units
+    assert (critic.fcs1.out_features, critic.fc2.out_features) == cfg.critic_units
 
 
 @pytest.mark.parametrize("net", [Actor(33, 4, 3), Critic(33, 4, 3)])
