@@ -58,7 +58,8 @@ def test_report_blocks_are_what_the_script_makes_now():
     assert set(found) == set(generated), "Report.md lacks a generated block, or names an unknown one"
     for name, text in found.items():
         assert text == generated[name] + "\n", f"block {name!r} is stale: python benchmarks/report_tables.py --write"
-    assert "![" in REPORT and "scores.png" in REPORT and "trained_arm.gif" in REPORT and "seeds.png" in REPORT
+    images = set(re.findall(r"!\[[^]]*\]\(([^)]+)\)", REPORT))
+    assert {"scores.png", "trained_arm.gif", "seeds.png"} <= images and all((ROOT / i).exists() for i in images)
 
 
 def _as_recorded(cfg: A.DDPGConfig) -> dict:
