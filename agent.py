@@ -184,9 +184,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 - ``"default"``: the defaults, which the notebook trains: DDPG with goal
   relabelling on 80% of each batch, half of those goals near the hand, and
-  TD3's twin critics, learning 5 times from batches of 256 every 10 steps;
-  for many arms, TD3's other two tricks too and :data:`PREVIOUS_SCHEDULE`
-  (:data:`MANY_ARMS`).
+  TD3's twin critics, on the fields' default schedule; for many arms, TD3's
+  other two tricks too and :data:`PREVIOUS_SCHEDULE` (:data:`MANY_ARMS`).
 - ``"ddpg"``: the defaults with every addition to the paper's DDPG switched off
   (goal relabelling and TD3's tricks), on :data:`PREVIOUS_SCHEDULE`: this
   project's DDPG before them.
