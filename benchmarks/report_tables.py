@@ -138,7 +138,13 @@ REPORT_PRESET_PROBES = [
         preset="report", fields=dict(warmup=1000)),
     Row("the `ddpg` preset (all four)", of_seeds(ABLATIONS[-1].keys, [0, 1]), preset="ddpg"),
 ]
-ROWS: list[Row] = [DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
+# The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
+REPRODUCE = [Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
+                 [f"reproduce/text/seed{seed}" for seed in (0, 1)], preset="report",
+                 fields=dict(learn_every=5, ou_sigma=0.1))]
+ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
+"""The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
+ROWS: list[Row] = [*REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""
 
@@ -328,6 +334,14 @@ def by_goal_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def reproduce_table(data: dict) -> str:
+    """Each reproduction run's trailing-100 mean at episodes 100, 200 and 264, beside the original report's."""
+    at = tuple(ORIGINAL_CURVE)
+    lines = curve_table(data, [*REPRODUCE, REPORT_PRESET], at=at).splitlines()
+    original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
+    return "\n".join([*lines, f"| the original report, on the Unity arm (one run) | {original} | solved at 264 |"])
+
+
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
     return {
@@ -352,6 +366,7 @@ def tables(data: dict) -> dict[str, str]:
         "budget": budget_table(data),
         "archive": archive_table(data),
         "physics": physics_table(),
+        "reproduce": reproduce_table(data),
     }
 
 
