@@ -457,8 +457,8 @@ class Agent:
         self.critic_targets = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
         self.critic, self.critic_target = self.critics[0], self.critic_targets[0]
         # TD3's second critic and its target, with twin_critics (else None).
-        self.critic2, self.critic2_target = (self.critics[1], self.critic_targets[1]) if cfg.twin_critics else (None,
-                                                                                                                None)
+        self.critic2 = self.critics[1] if cfg.twin_critics else None
+        self.critic2_target = self.critic_targets[1] if cfg.twin_critics else None
         self._actor_params, self._critic_params = list(self.actor.parameters()), list(self.critics.parameters())
         # Each group's weights as one vector: Adam, the clipping and the soft update are one call
         # each, not one per tensor (flatten_parameters).
