@@ -30,6 +30,7 @@ This module needs MuJoCo, Gymnasium and NumPy; it does not import torch.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import os
@@ -101,17 +102,44 @@ REACH = HAND_DEPTH
 
 # --- Our choices for MuJoCo (see "Differences from the original") ----------------
 JOINT_DAMPING = 20.0
-"""Viscous damping at each hinge (torque per rad/s); bounds the arm's speed."""
+"""Viscous damping at each hinge in the ``"damped"`` dynamics (torque per rad/s); bounds the arm's speed."""
 JOINT_ARMATURE = 1.0
-"""Rotor inertia added at each hinge, which eases the integration of the light lower arm."""
+"""Rotor inertia added at each hinge in the ``"damped"`` dynamics; eases the integration of the light lower arm."""
 MAX_JOINT_SPEED = 7.0
-"""Every hinge speed is clamped to this, in rad/s, after each tick (Unity's maxAngularVelocity)."""
+"""The speed bound, rad/s (Unity's ``maxAngularVelocity``): of each hinge (``"damped"``) or each body (``"unity"``)."""
+ANGULAR_DRAG = 0.05
+"""Unity's default ``Rigidbody.angularDrag``, 1/s: each tick, a body's angular velocity shrinks by ``drag * tick``."""
 ARM_SPACING = 30.0
 """Distance between neighbouring shoulders when several arms share one model."""
 GOAL_OFF_RGBA = (0.25, 0.45, 0.95, 0.45)
 """The goal's colour while the hand is outside it: translucent blue."""
 GOAL_ON_RGBA = (0.2, 0.95, 0.3, 0.8)
 """The goal's colour on a frame where the hand touches it: bright green."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Dynamics:
+    """How the arm loses and bounds its speed, and where its mass lies: one entry of :data:`DYNAMICS`."""
+
+    joint_damping: float
+    """Viscous damping at each hinge, torque per rad/s."""
+    joint_armature: float
+    """Rotor inertia added at each hinge."""
+    angular_drag: float
+    """Unity's ``angularDrag``, 1/s: after each tick, every hinge speed times ``1 - drag * tick``."""
+    speed_bound: str
+    """``"hinge"``: each hinge speed clamped to MAX_JOINT_SPEED; ``"body"``: each segment's world angular speed."""
+    hand_in_mass: bool
+    """The hand sphere shares the lower segment's mass of 1 with its capsule, by volume (Unity's collider mass)."""
+
+
+DYNAMICS: dict[str, Dynamics] = {
+    "damped": Dynamics(JOINT_DAMPING, JOINT_ARMATURE, 0.0, "hinge", False),
+    "unity": Dynamics(0.0, 0.0, ANGULAR_DRAG, "body", True),
+}
+"""The env's ``dynamics`` choices: ``"damped"`` (the default: damped hinges, chosen so that random play
+scores as little as the original's) and ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
+drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass)."""
 
 
 class ObsField(NamedTuple):
@@ -146,7 +174,7 @@ _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed c
 
 
 def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = -9.81,
-               goal_lift: bool = False) -> str:
+               goal_lift: bool = False, dynamics: Dynamics = DYNAMICS["damped"]) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
 
     Every body, joint, geom, site and sensor is named ``<part>_<i>`` for arm
@@ -166,6 +194,9 @@ def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float =
         gravity: Acceleration along the world z axis (up), in units/s^2.
         goal_lift: Give each goal a vertical slide joint, for the optional wobble
             (without it, the goal's only joint is its turntable: a cheaper model).
+        dynamics: The hinges' damping and armature, and whether the hand shares
+            the lower segment's mass (the speed bound and drag act in
+            :meth:`ArmPhysics.advance`).
 
     Returns:
         The model as an MJCF XML string.
@@ -174,6 +205,11 @@ def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float =
     lower_centre = LOWER_ARM_CENTRE - ELBOW_DEPTH  # below the elbow
     hand = HAND_DEPTH - ELBOW_DEPTH
     goal_radius = goal_size * UNIT_SPHERE_RADIUS
+    # Unity gives a Rigidbody's mass to its colliders by volume; the hand's sphere is one of the lower segment's.
+    capsule_volume = math.pi * SEGMENT_RADIUS**2 * (SEGMENT_LENGTH - 2 * SEGMENT_RADIUS) \
+        + 4 / 3 * math.pi * SEGMENT_RADIUS**3
+    hand_volume = 4 / 3 * math.pi * HAND_RADIUS**3
+    hand_mass = hand_volume / (capsule_volume + hand_volume) if dynamics.hand_in_mass else 0.0
     arms, goals, sensors, touches = [], [], [], []
     for i in range(num_arms):
         x = i * ARM_SPACING
@@ -192,11 +228,11 @@ def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float =
         <body name="lower_arm_{i}" pos="0 0 {-ELBOW_DEPTH}">
           <joint name="elbow_x_{i}" axis="1 0 0"/>
           <joint name="elbow_y_{i}" axis="0 1 0"/>
-          <geom name="lower_arm_geom_{i}" type="capsule" size="{SEGMENT_RADIUS}" mass="1"
+          <geom name="lower_arm_geom_{i}" type="capsule" size="{SEGMENT_RADIUS}" mass="{1 - hand_mass:.6g}"
                 fromto="0 0 {half - lower_centre} 0 0 {-half - lower_centre}" material="arm"/>
           <site name="lower_arm_centre_{i}" pos="0 0 {-lower_centre}"/>
           <geom name="hand_geom_{i}" type="sphere" size="{HAND_RADIUS}" pos="0 0 {-hand}"
-                mass="0" material="hand"/>
+                mass="{hand_mass:.6g}" material="hand"/>
           <site name="hand_{i}" pos="0 0 {-hand}"/>
         </body>
       </body>
@@ -247,7 +283,7 @@ def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float =
     <quality shadowsize="0"/>
   </visual>
   <default>
-    <joint type="hinge" damping="{JOINT_DAMPING}" armature="{JOINT_ARMATURE}"/>
+    <joint type="hinge" damping="{dynamics.joint_damping:g}" armature="{dynamics.joint_armature:g}"/>
     <geom contype="0" conaffinity="0"/>
     <site size="0.1" rgba="0 0 0 0"/>
   </default>
@@ -280,15 +316,20 @@ class ArmPhysics:
         goal_size: Goal diameter in Unity units (its sphere's radius is half of it).
         gravity: Acceleration along world z, in units/s^2 (negative pulls down).
         goal_lift: Give the goals a vertical slide, for :meth:`set_goal_lifts`.
+        dynamics: The arm's damping, speed bound and mass (an entry of :data:`DYNAMICS`).
 
     Attributes:
         model: The compiled ``mujoco.MjModel``.
         data: Its ``mujoco.MjData``.
+        dynamics: As given.
     """
 
-    def __init__(self, num_arms: int, goal_size: float, gravity: float, goal_lift: bool = False) -> None:
+    def __init__(self, num_arms: int, goal_size: float, gravity: float, goal_lift: bool = False,
+                 dynamics: Dynamics = DYNAMICS["damped"]) -> None:
         self.num_arms = n = num_arms
-        self.model = m = mujoco.MjModel.from_xml_string(build_mjcf(num_arms, goal_size, gravity, goal_lift))
+        self.dynamics = dynamics
+        xml = build_mjcf(num_arms, goal_size, gravity, goal_lift, dynamics)
+        self.model = m = mujoco.MjModel.from_xml_string(xml)
         self.data = d = mujoco.MjData(m)
 
         def ids(kind: mujoco.mjtObj, part: str) -> np.ndarray:
@@ -305,6 +346,8 @@ class ArmPhysics:
         # Views into MjData, found by name once, so that a step is a few array copies.
         self._arm_dofs = adr(ids(joint, "shoulder_x"), m.jnt_dofadr, 4)
         self._arm_qvel = d.qvel[self._arm_dofs]  # a view: the arms' hinge speeds
+        self._arm_qpos = d.qpos[self._arm_dofs]  # a view: hinges have one qpos each, and the arms' come first
+        assert np.shares_memory(self._arm_qpos, d.qpos) and m.jnt_qposadr[ids(joint, "shoulder_x")][0] == 0
         angle_qpos = m.jnt_qposadr[ids(joint, "goal_angle")]
         self._goal_angle = angle_qpos  # qpos index of each goal's turntable angle
         self._goal_angle_dof = m.jnt_dofadr[ids(joint, "goal_angle")]
@@ -374,15 +417,16 @@ class ArmPhysics:
         The data is kept evaluated at the current state (positions, velocities
         and sensors: MuJoCo's ``mj_step1``) between calls, so a tick is the
         second half of ``mj_step`` (forces, accelerations, integration) at the
-        old state, the speed clamp, then the first half at the new state. This
+        old state, the speed bound, then the first half at the new state. This
         is ``mj_step`` exactly, with no extra ``mj_forward`` to bring the
         observation sensors up to date at the end. Whoever writes the state
         directly (as :meth:`reset` does) must call :meth:`forward` afterwards.
 
-        As PhysX clamps a body's angular speed after each tick, each hinge's
-        speed is clamped to +-MAX_JOINT_SPEED. Without a bound, the
-        velocity-product (Coriolis) forces that the integrator treats
-        explicitly make the arm blow up under bang-bang torques at this tick.
+        As PhysX damps and clamps a body's angular velocity after each tick,
+        the speeds are bounded here after each tick (:meth:`bound_speeds`).
+        Without a bound, the velocity-product (Coriolis) forces that the
+        integrator treats explicitly make the arm blow up under bang-bang
+        torques at this tick.
 
         Args:
             ticks: Number of physics ticks.
@@ -392,21 +436,21 @@ class ArmPhysics:
         Returns:
             (N,) int: the ticks after which each hand touched its goal.
         """
-        m, d, v, gap = self.model, self.data, self._arm_qvel, self._gap
+        m, d, gap = self.model, self.data, self._gap
         integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
-        lo, hi = -MAX_JOINT_SPEED, MAX_JOINT_SPEED
-        if self.num_arms > 1:
+        if self.num_arms > 1 or self.dynamics.speed_bound == "body":
             gaps = np.empty((ticks, self.num_arms))
             for k in range(ticks):
                 integrate(m, d)
-                v.clip(lo, hi, out=v)
+                self.bound_speeds()
                 if before_tick is not None:
                     before_tick()
                 evaluate(m, d)
                 gaps[k] = gap
             return (gaps < 0.0).sum(axis=0)
-        # One arm: the same in Python floats, as each numpy call's fixed cost
-        # (about 0.5 us) is a quarter of a tick. The clamp rarely binds.
+        # One arm, hinge bound: the same in Python floats, as each numpy call's
+        # fixed cost (about 0.5 us) is a quarter of a tick. The clamp rarely binds.
+        v, lo, hi = self._arm_qvel, -MAX_JOINT_SPEED, MAX_JOINT_SPEED
         touching = 0
         for _ in range(ticks):
             integrate(m, d)
@@ -418,6 +462,42 @@ class ArmPhysics:
             evaluate(m, d)
             touching += gap.item() < 0.0
         return np.array([touching])
+
+    def bound_speeds(self) -> None:
+        """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).
+
+        With the ``"hinge"`` bound each hinge speed is clamped to +-MAX_JOINT_SPEED.
+        With ``"body"`` (Unity's), each segment's world angular speed is: the
+        upper segment's is the norm of its two shoulder speeds, so those are
+        scaled down together; the lower segment's adds the elbow's to it, so the
+        elbow's two speeds are scaled by the one factor in [0, 1] that brings
+        the sum to the bound (the shoulder's share is already within it). The
+        drag scales every angular velocity alike, so it scales every hinge speed.
+        """
+        dyn, v = self.dynamics, self._arm_qvel
+        if dyn.angular_drag:
+            v *= 1.0 - dyn.angular_drag * TICK
+        if dyn.speed_bound == "hinge":
+            v.clip(-MAX_JOINT_SPEED, MAX_JOINT_SPEED, out=v)
+            return
+        w = v.reshape(self.num_arms, 4)  # a view: shoulder x, shoulder y, elbow x, elbow y
+        q = self._arm_qpos.reshape(self.num_arms, 4)
+        upper = np.hypot(w[:, 0], w[:, 1])
+        over = upper > MAX_JOINT_SPEED
+        if over.any():
+            w[over, :2] *= (MAX_JOINT_SPEED / upper[over])[:, None]
+        # Both angular velocities in the upper segment's frame (x hinge, then y hinge, at each joint):
+        # upper (w0 cos q1, w1, w0 sin q1); the elbow adds (w2, w3 cos q2, w3 sin q2).
+        cos1, sin1, cos2, sin2 = np.cos(q[:, 1]), np.sin(q[:, 1]), np.cos(q[:, 2]), np.sin(q[:, 2])
+        up = np.stack([w[:, 0] * cos1, w[:, 1], w[:, 0] * sin1], axis=1)
+        rel = np.stack([w[:, 2], w[:, 3] * cos2, w[:, 3] * sin2], axis=1)
+        lower2 = ((up + rel) ** 2).sum(axis=1)
+        over = lower2 > MAX_JOINT_SPEED**2
+        if over.any():
+            # |up + s rel|^2 = bound^2: the root in [0, 1) (|up| <= bound, and s = 1 is over it).
+            a, b = (rel[over] ** 2).sum(axis=1), (up[over] * rel[over]).sum(axis=1)
+            c = (up[over] ** 2).sum(axis=1) - MAX_JOINT_SPEED**2
+            w[over, 2:] *= ((-b + np.sqrt(b * b - a * c)) / a)[:, None]
 
     def forward(self) -> None:
         """Evaluate the model at the current state (positions, velocities, sensors)."""
@@ -523,6 +603,7 @@ class ReacherTask:
         gravity: Acceleration along world z, units/s^2.
         max_episode_steps: Env steps until the episode is truncated; None: never
             (a single env leaves its limit to Gymnasium's ``TimeLimit``).
+        dynamics: A key of :data:`DYNAMICS`: ``"damped"`` or ``"unity"``.
     """
 
     def __init__(
@@ -534,6 +615,7 @@ class ReacherTask:
         deviation_freq: float,
         gravity: float,
         max_episode_steps: int | None,
+        dynamics: str = "damped",
     ) -> None:
         for name, value in (("goal_size", goal_size), ("goal_speed", goal_speed),
                             ("deviation", deviation), ("deviation_freq", deviation_freq)):
@@ -546,7 +628,10 @@ class ReacherTask:
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
                                               or not isinstance(max_episode_steps, int) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
-        self.physics = ArmPhysics(num_arms, goal_size, gravity, goal_lift=deviation > 0)
+        if dynamics not in DYNAMICS:
+            raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)}, got {dynamics!r}")
+        self.dynamics = dynamics
+        self.physics = ArmPhysics(num_arms, goal_size, gravity, deviation > 0, DYNAMICS[dynamics])
         self.num_arms = num_arms
         self.goal_size = float(goal_size)
         self.goal_speed = float(goal_speed)
@@ -879,13 +964,14 @@ class ReacherEnv(gym.Env):
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
         gravity: float = -9.81,
+        dynamics: str = "damped",
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
     ) -> None:
         _check_render(render_mode, width, height)
         # No limit of its own: gym.make's TimeLimit is the one mechanism (issue: two limits disagreed).
-        self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq, gravity, None)
+        self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq, gravity, None, dynamics)
         self.render_mode = render_mode
         self._render_size = (height, width)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32)
@@ -956,6 +1042,7 @@ class ReacherVectorEnv(VectorEnv):
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
         gravity: float = -9.81,
+        dynamics: str = "damped",
         max_episode_steps: int = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
         width: int = 480,
@@ -966,7 +1053,7 @@ class ReacherVectorEnv(VectorEnv):
         _check_render(render_mode, width, height)
         self.num_envs = int(num_envs)
         self.task = ReacherTask(self.num_envs, goal_size, goal_speed, deviation, deviation_freq,
-                                gravity, max_episode_steps)
+                                gravity, max_episode_steps, dynamics)
         self.render_mode = render_mode
         self._render_size = (height, width)
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32)
@@ -1031,7 +1118,7 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
 
     It pulls the hand toward the goal centre with a spring-damper force ``F``,
     asks the hinges for ``J^T F`` plus the torques that hold the arm against
-    gravity and cancel the hinge damping, and solves for the two world torques
+    gravity and cancel the hinge damping (if any), and solves for the two world torques
     per segment that produce those hinge torques. It shows that the task is
     solvable and that 30 is a real bar.
 
@@ -1048,7 +1135,7 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
     hand, goal, qvel, bias = physics.arm_state(arm)
     jac_hand, rot_upper, rot_lower = physics.jacobians(arm)
     force = kp * (goal - hand) - kd * (jac_hand @ qvel)
-    tau = jac_hand.T @ force + bias + JOINT_DAMPING * qvel
+    tau = jac_hand.T @ force + bias + physics.dynamics.joint_damping * qvel
     # A world torque T on a segment gives the hinges J_rot^T T; only T's x and y
     # components are actions, so the four actions map to hinge torques by:
     action_to_tau = TORQUE_SCALE * np.hstack([rot_upper[:2].T, rot_lower[:2].T])  # (4, 4)

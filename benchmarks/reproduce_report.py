@@ -14,11 +14,13 @@ full batch), and puts back what the project fixed:
 
 Its variants are the report's two readings of its schedule and noise (its
 text: every 5 steps, sigma 0.1; its table: every 4 steps, sigma 0.01).
-The quirks live here, not in agent.py. Each run lands in results.json under
-``reproduce/<variant>/seed<N>`` the moment it ends (a stop by Ctrl-C or
+The quirks live here, not in agent.py. ``--dynamics unity`` runs it on the
+Unity prefab's undamped arm (``reacher_env.DYNAMICS``). Each run lands in
+results.json under ``reproduce/<variant>/seed<N>`` (``<variant>_unity`` on
+the Unity arm) the moment it ends (a stop by Ctrl-C or
 SIGTERM records the run so far, flagged ``stopped``).
 
-    python benchmarks/reproduce_report.py --variant text --seeds 0 1 --episodes 300 [--threads 1]
+    python benchmarks/reproduce_report.py --variant text --seeds 0 1 --episodes 300 [--threads 1] [--dynamics unity]
 """
 
 from __future__ import annotations
@@ -99,6 +101,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", required=True)
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--dynamics", choices=sorted(reacher_env.DYNAMICS), default="damped")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
     if args.episodes < 1 or args.threads < 1:
@@ -107,15 +110,17 @@ def main() -> None:
     signal.signal(signal.SIGTERM, signal.default_int_handler)  # a kill records the run so far, as Ctrl-C does
     for seed in args.seeds:
         agent = template_agent(args.variant, seed)
-        env = TimeLimitIsTerminal(gym.make(reacher_env.ENV_ID))
+        env = TimeLimitIsTerminal(gym.make(reacher_env.ENV_ID, dynamics=args.dynamics))
         result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=False)
         trailing = A.trailing_means(result.scores)
-        entry = {"seed": seed, "arms": 1, "budget": args.episodes, "variant": args.variant, **result.to_entry(),
+        entry = {"seed": seed, "arms": 1, "budget": args.episodes, "variant": args.variant,
+                 "dynamics": args.dynamics, **result.to_entry(),
                  "config": dataclasses.asdict(agent.config), "quirks": ["uniform OU increments", "fan-out init",
                                                                         "time limit terminal"],
                  "mean_at": {str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n},
                  **results.provenance(" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]))}
-        key = f"reproduce/{args.variant}/seed{seed}"
+        suffix = "" if args.dynamics == "damped" else f"_{args.dynamics}"
+        key = f"reproduce/{args.variant}{suffix}/seed{seed}"
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} (ran {len(result.scores)} episodes, "
               f"{entry['wall_minutes']} min), trailing means {entry['mean_at']}", flush=True)
