@@ -1113,13 +1113,16 @@ class ReacherVectorEnv(VectorEnv):
         self.physics.close()
 
 
-def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd: float = 12.0) -> np.ndarray:
+def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd: float = 12.0,
+                        kq: float = 0.0) -> np.ndarray:
     """A hand-written policy: Jacobian-transpose PD toward the goal, gravity compensated.
 
     It pulls the hand toward the goal centre with a spring-damper force ``F``,
     asks the hinges for ``J^T F`` plus the torques that hold the arm against
-    gravity and cancel the hinge damping (if any), and solves for the two world torques
-    per segment that produce those hinge torques. It shows that the task is
+    gravity and cancel the hinge damping (if any), less a damping ``kq`` of its
+    own on every hinge (which the hand's damping leaves out: the elbow can
+    swing about the line from shoulder to hand without moving the hand), and
+    solves for the two world torques per segment that produce those hinge torques. It shows that the task is
     solvable and that 30 is a real bar.
 
     Args:
@@ -1128,6 +1131,7 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
         arm: Which arm to control.
         kp: Spring constant toward the goal, force per unit length.
         kd: Damping on the hand's velocity, force per unit speed.
+        kq: Damping on each hinge's speed, torque per rad/s.
 
     Returns:
         The action, (4,) float32 in [-1, 1].
@@ -1135,7 +1139,7 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
     hand, goal, qvel, bias = physics.arm_state(arm)
     jac_hand, rot_upper, rot_lower = physics.jacobians(arm)
     force = kp * (goal - hand) - kd * (jac_hand @ qvel)
-    tau = jac_hand.T @ force + bias + physics.dynamics.joint_damping * qvel
+    tau = jac_hand.T @ force + bias + (physics.dynamics.joint_damping - kq) * qvel
     # A world torque T on a segment gives the hinges J_rot^T T; only T's x and y
     # components are actions, so the four actions map to hinge torques by:
     action_to_tau = TORQUE_SCALE * np.hstack([rot_upper[:2].T, rot_lower[:2].T])  # (4, 4)

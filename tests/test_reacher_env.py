@@ -154,19 +154,27 @@ def test_random_policy_scores_below_one():
     assert np.mean(scores) < 1.0
 
 
-def test_jacobian_controller_solves_the_task():
-    env = gym.make(R.ENV_ID)
+@pytest.mark.parametrize("dynamics, gains", [("damped", {}), ("unity", dict(kp=30.0, kd=12.0, kq=5.0))])
+def test_jacobian_controller_solves_the_task(dynamics, gains):
+    env = gym.make(R.ENV_ID, dynamics=dynamics)
     phys = env.unwrapped.physics
-    scores = [run_episode(env, lambda: R.jacobian_controller(phys), 1000 + s) for s in range(20)]
+    scores = [run_episode(env, lambda: R.jacobian_controller(phys, **gains), 1000 + s) for s in range(20)]
     assert np.mean(scores) >= 35.0, scores
 
 
+def segment_angular_speeds(physics: R.ArmPhysics) -> np.ndarray:
+    """Each segment's world angular speed, (2,), from MuJoCo's body velocities (independent of bound_speeds)."""
+    ids = [R.mujoco.mj_name2id(physics.model, R.mujoco.mjtObj.mjOBJ_BODY, f"{seg}_0") for seg in R._SEGMENTS]
+    return np.linalg.norm(physics.data.cvel[ids, :3], axis=1)
+
+
 @pytest.mark.slow
-def test_bang_bang_is_stable_and_within_reach():
-    env = gym.make(R.ENV_ID)
+@pytest.mark.parametrize("dynamics", sorted(R.DYNAMICS))
+def test_bang_bang_is_stable_and_within_reach(dynamics):
+    env = gym.make(R.ENV_ID, dynamics=dynamics)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
-    worst_reach = 0.0
+    worst_reach = worst_speed = 0.0
     for t in range(100_000):
         if t % 5 == 0:
             action = rng.choice([-1.0, 1.0], 4)
@@ -174,11 +182,82 @@ def test_bang_bang_is_stable_and_within_reach():
         if t % 97 == 0:
             assert np.all(np.isfinite(obs))
             worst_reach = max(worst_reach, float(np.linalg.norm(obs[29:32])))
+            worst_speed = max(worst_speed, segment_angular_speeds(env.unwrapped.physics).max())
         if truncated:
             env.reset()
     assert np.all(np.isfinite(obs))
     assert worst_reach <= R.REACH + 1e-4
-    assert np.abs(env.unwrapped.physics.data.qvel[:4]).max() < 50
+    # A hinge bound lets the lower segment spin at up to 2 * sqrt(2) * 7; Unity's bounds each segment at 7.
+    assert worst_speed <= (R.MAX_JOINT_SPEED + 1e-9 if dynamics == "unity" else 2 * math.sqrt(2) * R.MAX_JOINT_SPEED)
+
+
+def test_unity_dynamics_bounds_each_segment_at_7_rad_s():
+    env = gym.make(R.ENV_ID, dynamics="unity")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    speeds = []
+    for t in range(300):
+        if t % 5 == 0:
+            action = rng.choice([-1.0, 1.0], 4)
+        env.step(action)
+        speeds.append(segment_angular_speeds(env.unwrapped.physics))
+    speeds = np.array(speeds)
+    assert speeds.max() <= R.MAX_JOINT_SPEED + 1e-9
+    assert (speeds[:, 0] > R.MAX_JOINT_SPEED - 1e-6).sum() > 20  # the upper segment's bound binds
+    assert (speeds[:, 1] > R.MAX_JOINT_SPEED - 1e-6).sum() > 20  # and the lower's
+    # The damped arm bounds hinges, not segments: the lower segment goes faster than 7 there.
+    env = gym.make(R.ENV_ID)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    fastest = 0.0
+    for t in range(300):
+        if t % 5 == 0:
+            action = rng.choice([-1.0, 1.0], 4)
+        env.step(action)
+        fastest = max(fastest, segment_angular_speeds(env.unwrapped.physics)[1])
+    assert fastest > R.MAX_JOINT_SPEED + 0.5
+
+
+@pytest.mark.parametrize("dynamics", sorted(R.DYNAMICS))
+def test_free_spin_decays_by_the_dynamics_drag(dynamics):
+    """The straight arm spinning about the shoulder's x axis, with no gravity and no torque, is a rigid rotation:
+    Unity's angular drag takes 0.05 * 0.02 of its speed each tick; damped hinges far more."""
+    env = R.ReacherEnv(gravity=0.0, dynamics=dynamics)
+    env.reset(seed=0)
+    physics = env.physics
+    physics.data.qvel[0] = 5.0
+    physics.forward()
+    steps = 50  # 4 s
+    for _ in range(steps):
+        env.step(np.zeros(4))
+    ticks = steps * R.TICKS_PER_STEP
+    speed = physics.data.qvel[:4]
+    if dynamics == "unity":
+        np.testing.assert_allclose(speed, [5.0 * (1 - R.ANGULAR_DRAG * R.TICK) ** ticks, 0, 0, 0], atol=1e-6)
+    else:  # each tick, Euler's implicit damping divides the speed by 1 + tick * damping / inertia
+        unit, column = np.zeros(physics.model.nv), np.zeros(physics.model.nv)
+        unit[0] = 1.0
+        R.mujoco.mj_mulM(physics.model, physics.data, column, unit)  # the mass matrix's first column
+        per_tick = 1 / (1 + R.TICK * R.JOINT_DAMPING / column[0])
+        # (as the shoulder slows, the lower segment lags a little behind at the elbow)
+        np.testing.assert_allclose(speed, [5.0 * per_tick**ticks, 0, 0, 0], atol=0.02)
+        assert speed[0] < 0.6 * 5.0
+
+
+def test_unity_dynamics_puts_the_hand_in_the_lower_segments_mass():
+    """Unity shares a body's mass among its colliders by volume: the lower segment's capsule and the hand's sphere."""
+    unity, damped = R.ArmPhysics(1, R.GOAL_SIZE, -9.81, dynamics=R.DYNAMICS["unity"]), \
+        R.ArmPhysics(1, R.GOAL_SIZE, -9.81)
+    lower = R.mujoco.mj_name2id(unity.model, R.mujoco.mjtObj.mjOBJ_BODY, "lower_arm_0")
+    capsule = math.pi * 0.5**2 * 5 + 4 / 3 * math.pi * 0.5**3  # radius 0.5, 6 long caps included
+    hand = 4 / 3 * math.pi * 1.0**3
+    # Below the elbow: the capsule's centre at 3, the hand's at 6.
+    expected = (3 * capsule + 6 * hand) / (capsule + hand)
+    for physics, depth in ((unity, expected), (damped, 3.0)):
+        assert physics.model.body_mass[lower] == pytest.approx(1.0)
+        assert -physics.model.body_ipos[lower][2] == pytest.approx(depth)
+    assert (unity.model.dof_damping[:4] == 0).all() and (unity.model.dof_armature[:4] == 0).all()
+    assert (damped.model.dof_damping[:4] == R.JOINT_DAMPING).all()
 
 
 def test_bad_actions():
@@ -201,7 +280,7 @@ def test_bad_actions():
 
 @pytest.mark.parametrize("kwargs", [dict(goal_size=-1), dict(goal_size=0), dict(goal_speed=-1),
                                     dict(gravity=float("nan")), dict(deviation=-0.5),
-                                    dict(render_mode="window")])
+                                    dict(render_mode="window"), dict(dynamics="physx")])
 def test_bad_options(kwargs):
     with pytest.raises(ValueError):
         R.ReacherEnv(**kwargs)
@@ -326,10 +405,11 @@ def test_make_vec_gives_native_vector_env():
     assert rewards.shape == (3,) and term.shape == trunc.shape == (3,)
 
 
-def test_vector_arm_matches_single_env():
+@pytest.mark.parametrize("dynamics", sorted(R.DYNAMICS))
+def test_vector_arm_matches_single_env(dynamics):
     n, seed = 4, 10
-    envs = R.ReacherVectorEnv(num_envs=n, max_episode_steps=30)
-    singles = [gym.make(R.ENV_ID, max_episode_steps=30) for _ in range(n)]
+    envs = R.ReacherVectorEnv(num_envs=n, max_episode_steps=30, dynamics=dynamics)
+    singles = [gym.make(R.ENV_ID, max_episode_steps=30, dynamics=dynamics) for _ in range(n)]
     obs_v, _ = envs.reset(seed=seed)
     obs_s = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
     assert np.array_equal(obs_v, np.array(obs_s))
