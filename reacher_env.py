@@ -47,6 +47,7 @@ import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from gymnasium import spaces  # noqa: E402
+from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer  # noqa: E402
 from gymnasium.utils import seeding  # noqa: E402
 from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
 from gymnasium.vector.utils import batch_space  # noqa: E402
@@ -367,8 +368,7 @@ class ArmPhysics:
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
         self._goal_geom = ids(mujoco.mjtObj.mjOBJ_GEOM, "goal_geom")
-        self._renderer: mujoco.Renderer | None = None
-        self._viewer: Any = None  # mujoco.viewer's Handle, with render_mode "human"
+        self._renderer: MujocoRenderer | None = None
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
         """Put every arm at rest, hanging straight down, and start the goals.
@@ -503,44 +503,32 @@ class ArmPhysics:
         """Evaluate the model at the current state (positions, velocities, sensors)."""
         mujoco.mj_forward(self.model, self.data)
 
-    def render(self, height: int, width: int) -> np.ndarray:
-        """An RGB frame (height, width, 3) uint8 of the current state from the overview camera."""
-        if self._renderer is None or (self._renderer.height, self._renderer.width) != (height, width):
-            if self._renderer is not None:
-                self._renderer.close()
-            self._renderer = mujoco.Renderer(self.model, height, width)
-        self._colour_goals()
-        self._renderer.update_scene(self.data, camera="overview")
-        return self._renderer.render()
-
     def show(self, render_mode: str | None, height: int, width: int) -> np.ndarray | None:
-        """What an env's ``render()`` returns: a frame for ``"rgb_array"``; for ``"human"``, the live window updated."""
-        if render_mode == "rgb_array":
-            return self.render(height, width)
-        if render_mode == "human":
-            if self._viewer is None:
-                import mujoco.viewer  # imported only here: it needs a display
+        """What an env's ``render()`` returns: a frame for ``"rgb_array"``; for ``"human"``, the window updated.
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False,
-                                                            show_right_ui=False)
-                self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-                self._viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
-            self._colour_goals()
-            self._viewer.sync()
-        return None
+        The frame is (height, width, 3) uint8; with ``"human"`` or None the result is None. Gymnasium's
+        ``MujocoRenderer`` draws both, from the fixed overview camera.
+        """
+        if render_mode is None:
+            return None
+        if self._renderer is None or (self._renderer.height, self._renderer.width) != (height, width):
+            self.close()
+            camera = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+            self._renderer = MujocoRenderer(
+                self.model, self.data, width=width, height=height, camera_id=camera,
+                default_cam_config={"type": mujoco.mjtCamera.mjCAMERA_FIXED, "fixedcamid": camera})
+        self._colour_goals()
+        return self._renderer.render(render_mode)
 
     def _colour_goals(self) -> None:
         """Each goal lit up while its hand touches it (Unity's ``goalOn`` sphere), dim otherwise."""
         self.model.geom_rgba[self._goal_geom] = np.where((self._gap < 0.0)[:, None], GOAL_ON_RGBA, GOAL_OFF_RGBA)
 
     def close(self) -> None:
-        """Free the renderer and close the window, if either was made."""
+        """Free the renderer and close its window, if either was made."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
 
     def touch_gaps(self) -> np.ndarray:
         """Distance from each hand's surface to its goal's surface, (N,); < 0 means touching.
@@ -923,6 +911,11 @@ class ReacherEnv(gym.Env):
       ML-Agents versions (default 0, the original's flat circle).
     - ``deviation_freq``: wobbles per revolution (default 0).
     - ``gravity``: acceleration along world z in units/s^2 (default -9.81).
+    - ``dynamics``: ``"damped"`` (default: hinge damping 20, armature 1, each
+      hinge's speed at most 7 rad/s) or ``"unity"`` (the ML-Agents 0.4
+      prefab's: no joint damping, angular drag 0.05, each segment's world
+      angular speed at most 7 rad/s, the hand's sphere in the lower segment's
+      mass); see :data:`DYNAMICS`.
     - ``render_mode``: None, ``"rgb_array"`` (frames from a camera that frames
       the arm and its goal's circle; headless through EGL) or ``"human"`` (a
       live window, MuJoCo's viewer; needs a display).
@@ -943,6 +936,9 @@ class ReacherEnv(gym.Env):
     |               | always (0, 1, 0)                    | world axes                            |
     | speed bound   | angular drag 0.05; each body's      | hinge damping 20 and armature 1;      |
     |               | angular speed <= 7 rad/s            | each hinge's speed <= 7 rad/s         |
+    |               |                                     | (``dynamics="unity"``: as Unity)      |
+    | hand's mass   | its sphere shares the lower         | none (``dynamics="unity"``: as Unity) |
+    |               | segment's mass by volume            |                                       |
     | joints        | PhysX joints, twist locked          | two hinges per segment (x, then y)    |
     | integrator    | PhysX                               | MuJoCo Euler (damping implicit)       |
     | goal motion   | script moves the goal every tick    | goal on a frictionless turntable      |
@@ -950,9 +946,9 @@ class ReacherEnv(gym.Env):
     | goal wobble   | none in 0.4                         | optional ``deviation`` (later         |
     |               |                                     | ML-Agents versions)                   |
 
-    Hinge damping 20 stands in for the drag and keeps the arm from swinging
-    freely; with it a random policy scores about as little as the original's
-    (0.0 to 0.5 in public runs) and a hand-written controller about 38.
+    By default, hinge damping 20 stands in for the drag and keeps the arm
+    from swinging freely. Report.md measures random play, a hand-written
+    controller and the original report's DDPG on both dynamics.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": int(1 / (TICK * TICKS_PER_STEP))}

@@ -56,6 +56,8 @@ class Row:
     """The ``DDPGConfig.for_arms`` preset of the config ..."""
     fields: dict[str, Any] = field(default_factory=dict)
     """... and the fields set over it: a run's config is ``DDPGConfig.for_arms(arms, preset, seed=..., **fields)``."""
+    dynamics: str = "damped"
+    """The env's ``dynamics`` (``reacher_env.DYNAMICS``) its runs trained on."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
@@ -139,9 +141,12 @@ REPORT_PRESET_PROBES = [
     Row("the `ddpg` preset (all four)", of_seeds(ABLATIONS[-1].keys, [0, 1]), preset="ddpg"),
 ]
 # The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
-REPRODUCE = [Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
-                 [f"reproduce/text/seed{seed}" for seed in (0, 1)], preset="report",
-                 fields=dict(learn_every=5, ou_sigma=0.1))]
+TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
+                    [f"reproduce/text/seed{seed}" for seed in (0, 1)], preset="report",
+                    fields=dict(learn_every=5, ou_sigma=0.1))
+REPRODUCE = [TEMPLATE_TEXT,
+             dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
+                                 keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1)], dynamics="unity")]
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [*REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
@@ -366,6 +371,7 @@ def tables(data: dict) -> dict[str, str]:
         "budget": budget_table(data),
         "archive": archive_table(data),
         "physics": physics_table(),
+        "dynamics": dynamics_table(data),
         "reproduce": reproduce_table(data),
     }
 
@@ -635,6 +641,32 @@ def budget_text() -> str:
             "machine):")
 
 
+PUBLIC_RANDOM = (0.0, 0.077, 0.098, 0.13, 0.13, 0.15, 0.30, 0.35, 0.42, 0.50)
+"""A random episode's score as ten public notebooks of the course print it, on the Unity arm."""
+PROBE_POLICIES = {
+    "random uniform": "random, U(-1, 1) each step",
+    "random gaussian": "random, N(0, 1) clipped (the course notebooks')",
+    "OU template 0.1": "the template's OU noise alone, sigma 0.1 (the report's text)",
+    "OU template 0.01": "the template's OU noise alone, sigma 0.01 (the report's table)",
+    "OU gaussian 0.1": "Gaussian OU noise alone, sigma 0.1",
+    "controller": "the Jacobian-transpose controller, best gains",
+}
+"""probe_dynamics.py's policies, as the dynamics table names them, in its order."""
+
+
+def dynamics_table(data: dict) -> str:
+    """Appendix B: each policy on each of the arm's dynamics (probe_dynamics.py's records)."""
+    probes = {name: data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity")}
+    head = ("| policy | damped: mean score | any reward | hand height | Unity's dynamics: mean score | any reward "
+            "| hand height |")
+    lines = [head, "|---" * 7 + "|"]
+    for key, label in PROBE_POLICIES.items():
+        cells = " | ".join(f"{p[key]['mean']:.2f} | {p[key]['any_reward']:.0%} | {p[key]['hand_height']:.1f}"
+                           for p in probes.values())
+        lines.append(f"| {label} | {cells} |")
+    return "\n".join(lines)
+
+
 def physics_table() -> str:
     """Appendix B: how our arm differs from the Unity one (ours from reacher_env's constants)."""
     import reacher_env as R
@@ -645,7 +677,9 @@ def physics_table() -> str:
              "the hand relative to the shoulder"),
             ("speed bound", "angular drag 0.05, each body's angular speed at most 7 rad/s",
              f"hinge damping {R.JOINT_DAMPING:g}, armature {R.JOINT_ARMATURE:g}, each hinge's speed at most "
-             f"{R.MAX_JOINT_SPEED:g} rad/s"),
+             f"{R.MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: as Unity"),
+            ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
+             "none; `dynamics=\"unity\"`: as Unity"),
             ("joints", "PhysX joints with twist locked", "two hinges per segment"),
             ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {R.TICK:g} s tick"),
             ("goal motion", "a script moves it every tick",

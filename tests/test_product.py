@@ -89,6 +89,7 @@ def test_every_report_row_ran_the_config_it_names():
                 expected = want[name] if name in want else REMOVED_FIELDS[name]
                 assert value == expected, f"{e['key']} ({row.name}): {name} was {value!r}, the row names {expected!r}"
             assert e.get("arms", row.arms) == row.arms, e["key"]
+            assert e.get("dynamics", "damped") == row.dynamics, e["key"]  # runs before the option had today's
             assert e.get("critic", "paper") == "paper" and not e.get("layer_norm", False), e["key"]
             assert e.get("final_init", 3e-3) == 3e-3, e["key"]
     for row in (rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's rows are today's defaults

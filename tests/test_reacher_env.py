@@ -469,6 +469,11 @@ def test_rgb_array_frames():
     # The goal is drawn, untouched at reset: its blue colour is present.
     blue = (frame[..., 2] > 150) & (frame[..., 0] < 120)
     assert blue.sum() > 100
+    # Drawn from the overview camera (the tight framing of the arm and its goal's circle), as MuJoCo draws it.
+    direct = R.mujoco.Renderer(env.physics.model, 480, 480)
+    direct.update_scene(env.physics.data, camera="overview")
+    assert np.abs(direct.render().astype(int) - frame).mean() < 1.0
+    direct.close()
     env.close()
     assert R.ReacherEnv().render() is None
     envs = R.ReacherVectorEnv(num_envs=3, render_mode="rgb_array")
