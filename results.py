@@ -154,13 +154,18 @@ def git_commit(root: str | os.PathLike = ROOT) -> str:
     return commit + ("+dirty" if dirty else "")
 
 
+LOADED_COMMIT = git_commit()
+"""The commit of the code this process runs: taken when this module is first imported, at a run's start, so that
+commits (or edits) made while a run goes on do not change what its entry records."""
+
+
 def provenance(command: str | None = None) -> dict[str, str]:
-    """Command, commit, date and machine, for a results entry.
+    """Command, commit (:data:`LOADED_COMMIT`), date and machine, for a results entry.
 
     Args:
         command: How to repeat the run; defaults to this process's command line.
     """
     if command is None:
         command = " ".join(["python", os.path.relpath(sys.argv[0], ROOT) if sys.argv[0] else "-", *sys.argv[1:]])
-    return {"command": command, "commit": git_commit(), "date": datetime.date.today().isoformat(),
+    return {"command": command, "commit": LOADED_COMMIT, "date": datetime.date.today().isoformat(),
             "machine": machine_info()}

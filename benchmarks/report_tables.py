@@ -571,6 +571,31 @@ def compare_text(data: dict) -> str:
             "(100 to 132).")
 
 
+def reproduce_text(data: dict) -> str:
+    """Section 5's conclusion on the original report: its DDPG on both dynamics, against its printed curve."""
+    def runs(row: Row) -> list[dict]:
+        return load_entries(data, [k for k in row.keys if find_entry(data, k) is not None])
+
+    def at_200(entries: list[dict]) -> str:
+        return " and ".join(f"{trailing_means(e['scores'])[199]:.2f}" for e in entries)
+
+    damped, unity = (runs(row) for row in REPRODUCE)
+    solved = sum(e["solved_episode"] is not None for e in damped + unity)
+    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
+    verdict = "Not on this arm, with either dynamics" if not solved else f"In {solved} of {len(damped + unity)} runs"
+    return (f"**Does the original report reproduce?** {verdict}. Its DDPG as the course template ran it (every 5 "
+            f"steps, sigma 0.1) reached trailing means of {at_200(damped)} at episode 200 on the damped arm (seeds "
+            f"{_seeds_text(damped)}) and {at_200(unity)} on Unity's dynamics (seeds {_seeds_text(unity)}), against "
+            f"the original's {ORIGINAL_CURVE[200]:.2f}; {solved} of {len(damped + unity)} runs solved within 300 "
+            "episodes. The damping is not what differs: the template's noise alone holds the hand above the goal's "
+            f"circle on both arms (it touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
+            f"{u['OU template 0.1']['any_reward']:.0%} of episodes), and Unity's dynamics match the published facts "
+            f"no better: random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures "
+            f"(at most {max(PUBLIC_RANDOM):.2f}; {d['random gaussian']['mean']:.2f} on the damped arm), and the best "
+            f"controller {u['controller']['mean']:.2f} against {d['controller']['mean']:.2f}. So the default stays "
+            "damped; appendix B measures both.")
+
+
 SPEED_KEY = "speed/learner_phases_1thread"
 
 
@@ -667,6 +692,33 @@ def dynamics_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def dynamics_text(data: dict) -> str:
+    """Appendix B's account of Unity's dynamics: what the option builds, and what the probes measured on it."""
+    import reacher_env as R
+
+    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
+    n = d["random uniform"]["episodes"]
+    public = np.array(PUBLIC_RANDOM)
+    return (f"`dynamics=\"unity\"` builds the prefab's arm: no joint damping, angular drag {R.ANGULAR_DRAG:g} (a "
+            f"time constant of {1 / R.ANGULAR_DRAG:g} s), each segment's world angular speed at most "
+            f"{R.MAX_JOINT_SPEED:g} rad/s, and the hand's sphere in the lower segment's mass. MuJoCo's Euler "
+            "integrator holds it through 100,000 steps of bang-bang torques (a test). Over "
+            f"{n} episodes of each policy (`benchmarks/probe_dynamics.py`), random play scores "
+            f"{u['random gaussian']['mean']:.2f} on it with the course notebooks' Gaussian actions, against "
+            f"{d['random gaussian']['mean']:.2f} on the damped arm; ten public notebooks print {public.min():.1f} to "
+            f"{public.max():.1f} on the Unity build (median {np.median(public):.2f}). Undamped, the arm flails high "
+            f"(the hand's mean height {u['random gaussian']['hand_height']:.1f} against "
+            f"{d['random gaussian']['hand_height']:.1f}; the goal circles at -1). The template's noise alone "
+            "(uniform increments, sigma 0.1) drifts to a mean of sigma / 2 / theta = 0.33 on every torque, so the hand "
+            "stays "
+            f"at a height of about {u['OU template 0.1']['hand_height']:.1f} on both arms, above the goal's circle, "
+            f"and touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
+            f"{u['OU template 0.1']['any_reward']:.0%} of episodes. With sigma 0.01 (the report's table) the hand "
+            "never leaves the bottom on either. The best controller of a small grid of gains scores "
+            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. Everything "
+            "the agent sees and earns keeps the original's layout and scale, so the bar of 30 carries over.")
+
+
 def physics_table() -> str:
     """Appendix B: how our arm differs from the Unity one (ours from reacher_env's constants)."""
     import reacher_env as R
@@ -695,7 +747,8 @@ def texts(data: dict) -> dict[str, str]:
             "algorithm": algorithm_text(), "notebook": notebook_text(data), "weights": weights_text(data),
             "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
             "compare": compare_text(data), "speed_text": speed_text(data), "profile": profile_text(data),
-            "report_preset_text": report_preset_text(), "budget_text": budget_text()}
+            "report_preset_text": report_preset_text(), "budget_text": budget_text(),
+            "dynamics_text": dynamics_text(data), "reproduce_text": reproduce_text(data)}
 
 
 def blocks(data: dict) -> dict[str, str]:

@@ -24,6 +24,13 @@ def test_provenance_names_command_commit_date_and_machine():
     assert re.fullmatch(r"\d{4}-\d\d-\d\d", p["date"]) and "cores" in p["machine"]
 
 
+def test_provenance_records_the_commit_the_process_started_on(monkeypatch):
+    """A commit made while a run goes on must not become the run's recorded commit."""
+    started = results.provenance("cmd")["commit"]
+    monkeypatch.setattr(results, "git_commit", lambda root=results.ROOT: "0" * 40)  # HEAD moved on since
+    assert results.provenance("cmd")["commit"] == started == results.LOADED_COMMIT
+
+
 def test_save_result_refuses_an_entry_without_provenance_and_keeps_other_keys(tmp_path):
     path = tmp_path / "r.json"
     results.save_result(path, "a", {"x": 1, **results.provenance("cmd a")})
