@@ -64,6 +64,8 @@ TORQUE_SCALE = 150.0
 """An action of 1 is a torque of 150 (Unity's ``AddTorque(150 * a)``)."""
 TICK = 0.02
 """Physics timestep in seconds (Unity's fixed timestep)."""
+GRAVITY = -9.81
+"""Acceleration along the vertical axis, units/s^2 (Unity's default)."""
 TICKS_PER_STEP = 4
 """Physics ticks per env step; the action is held for all of them."""
 MAX_EPISODE_STEPS = 1000
@@ -141,6 +143,8 @@ DYNAMICS: dict[str, Dynamics] = {
 """The env's ``dynamics`` choices: ``"damped"`` (the default: damped hinges, chosen so that random play
 scores as little as the original's) and ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
 drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass)."""
+DEFAULT_DYNAMICS = "damped"
+"""The envs' default ``dynamics``."""
 
 
 class ObsField(NamedTuple):
@@ -174,8 +178,8 @@ _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
 
 
-def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = -9.81,
-               goal_lift: bool = False, dynamics: Dynamics = DYNAMICS["damped"]) -> str:
+def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = GRAVITY,
+               goal_lift: bool = False, dynamics: Dynamics = DYNAMICS[DEFAULT_DYNAMICS]) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
 
     Every body, joint, geom, site and sensor is named ``<part>_<i>`` for arm
@@ -326,7 +330,7 @@ class ArmPhysics:
     """
 
     def __init__(self, num_arms: int, goal_size: float, gravity: float, goal_lift: bool = False,
-                 dynamics: Dynamics = DYNAMICS["damped"]) -> None:
+                 dynamics: Dynamics = DYNAMICS[DEFAULT_DYNAMICS]) -> None:
         self.num_arms = n = num_arms
         self.dynamics = dynamics
         xml = build_mjcf(num_arms, goal_size, gravity, goal_lift, dynamics)
@@ -615,7 +619,7 @@ class ReacherTask:
         deviation_freq: float,
         gravity: float,
         max_episode_steps: int | None,
-        dynamics: str = "damped",
+        dynamics: str = DEFAULT_DYNAMICS,
     ) -> None:
         for name, value in (("goal_size", goal_size), ("goal_speed", goal_speed),
                             ("deviation", deviation), ("deviation_freq", deviation_freq)):
@@ -971,8 +975,8 @@ class ReacherEnv(gym.Env):
         goal_speed: float = GOAL_SPEED,
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
-        gravity: float = -9.81,
-        dynamics: str = "damped",
+        gravity: float = GRAVITY,
+        dynamics: str = DEFAULT_DYNAMICS,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
@@ -1049,8 +1053,8 @@ class ReacherVectorEnv(VectorEnv):
         goal_speed: float = GOAL_SPEED,
         deviation: float = 0.0,
         deviation_freq: float = 0.0,
-        gravity: float = -9.81,
-        dynamics: str = "damped",
+        gravity: float = GRAVITY,
+        dynamics: str = DEFAULT_DYNAMICS,
         max_episode_steps: int = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
         width: int = 480,

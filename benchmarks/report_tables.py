@@ -573,27 +573,36 @@ def compare_text(data: dict) -> str:
 
 def reproduce_text(data: dict) -> str:
     """Section 5's conclusion on the original report: its DDPG on both dynamics, against its printed curve."""
-    def runs(row: Row) -> list[dict]:
-        return load_entries(data, [k for k in row.keys if find_entry(data, k) is not None])
-
     def at_200(entries: list[dict]) -> str:
         return " and ".join(f"{trailing_means(e['scores'])[199]:.2f}" for e in entries)
 
-    damped, unity = (runs(row) for row in REPRODUCE)
-    solved = sum(e["solved_episode"] is not None for e in damped + unity)
+    damped, unity = (load_entries(data, [k for k in row.keys if find_entry(data, k) is not None])
+                     for row in REPRODUCE)
+    solved = {name: sum(e["solved_episode"] is not None for e in runs)
+              for name, runs in (("damped", damped), ("unity", unity))}
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    verdict = "Not on this arm, with either dynamics" if not solved else f"In {solved} of {len(damped + unity)} runs"
+    if not unity:
+        return ("**Does the original report reproduce?** Not on the damped arm: its DDPG as the course template ran "
+                f"it reached trailing means of {at_200(damped)} at episode 200 (seeds {_seeds_text(damped)}), "
+                f"against the original's {ORIGINAL_CURVE[200]:.2f}. Its runs on Unity's dynamics are to come.")
+    verdict = ("Not on this arm, with either dynamics" if not any(solved.values())
+               else f"On the damped arm in {solved['damped']} of {len(damped)} runs, on Unity's dynamics in "
+                    f"{solved['unity']} of {len(unity)}")
+    noise = (f"the template's noise alone holds the hand above the goal's circle on both arms (it touches the goal "
+             f"in {d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of "
+             "episodes)")
+    facts = (f"random play scores {u['random gaussian']['mean']:.2f} on Unity's dynamics, above all ten public "
+             f"figures (at most {max(PUBLIC_RANDOM):.2f}; {d['random gaussian']['mean']:.2f} on the damped arm), and "
+             f"the best controller {u['controller']['mean']:.2f} against {d['controller']['mean']:.2f}")
+    if solved["unity"] <= solved["damped"]:
+        closing = (f"The damping is not what differs: {noise}, and Unity's dynamics match the published facts no "
+                   f"better: {facts}. So the default stays damped; appendix B measures both.")
+    else:
+        closing = f"On both arms {noise}; {facts}."
     return (f"**Does the original report reproduce?** {verdict}. Its DDPG as the course template ran it (every 5 "
             f"steps, sigma 0.1) reached trailing means of {at_200(damped)} at episode 200 on the damped arm (seeds "
             f"{_seeds_text(damped)}) and {at_200(unity)} on Unity's dynamics (seeds {_seeds_text(unity)}), against "
-            f"the original's {ORIGINAL_CURVE[200]:.2f}; {solved} of {len(damped + unity)} runs solved within 300 "
-            "episodes. The damping is not what differs: the template's noise alone holds the hand above the goal's "
-            f"circle on both arms (it touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
-            f"{u['OU template 0.1']['any_reward']:.0%} of episodes), and Unity's dynamics match the published facts "
-            f"no better: random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures "
-            f"(at most {max(PUBLIC_RANDOM):.2f}; {d['random gaussian']['mean']:.2f} on the damped arm), and the best "
-            f"controller {u['controller']['mean']:.2f} against {d['controller']['mean']:.2f}. So the default stays "
-            "damped; appendix B measures both.")
+            f"the original's {ORIGINAL_CURVE[200]:.2f}. {closing}")
 
 
 SPEED_KEY = "speed/learner_phases_1thread"
