@@ -519,7 +519,6 @@ def schedules_text(data: dict) -> str:
     # The previous default's seeds 0-4 ran on another machine: here, their episodes at its seconds an episode,
     # the default's times the ratio that bench_budget measured of the two schedules side by side.
     old_minutes = solve_episodes(old) * secs_new * ratio / 60
-    (small,) = _runs(data, SMALL_1ARM)
     return (f"**The schedule.** The default learns {c.learn_updates} times from batches of {c.batch_size} every "
             f"{c.learn_every} steps, where the previous default learnt {p.learn_updates} times from batches of "
             f"{p.batch_size}: two thirds of the samples in a third of the updates, so an update's fixed cost is "
@@ -531,18 +530,15 @@ def schedules_text(data: dict) -> str:
             f"and in a median of {sn['median_minutes']:.1f} minutes (worst "
             f"{max(e['solved_minutes'] or math.inf for e in new):.1f}) against the "
             f"{float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous default's "
-            f"episodes take at its cost here: more episodes, fewer minutes. With networks of 128/64 as well it "
-            f"never took off (seed {small['seed']}: best trailing mean {small['best_mean100']:.2f}). "
-            + _twenty_arm_schedule(data))
+            "episodes take at its cost here: more episodes, fewer minutes. " + _twenty_arm_schedule(data))
 
 
 def _twenty_arm_schedule(data: dict) -> str:
     """The sentence on twenty arms under one arm's schedule."""
     runs = sorted(_runs(data, SCHEDULE_20ARM), key=lambda e: e["seed"])
-    bests = " and ".join(f"{e['best_mean100']:.2f} in {e['episodes_run']}" + (" (stopped by hand)" if e["stopped"]
-                                                                                 else "") for e in runs)
+    bests = " and ".join(f"{e['best_mean100']:.2f}" for e in runs)
     return (f"Twenty arms on it ({seconds_an_episode(runs):.2f} s an episode) solved {summarise(runs)['solved']} of "
-            f"{len(runs)} seeds (best trailing means {bests} episodes), so twenty arms keep the previous schedule.")
+            f"{len(runs)} seeds (best trailing means {bests}), so twenty arms keep the previous schedule.")
 
 
 def ablation_text(data: dict) -> str:
@@ -720,7 +716,8 @@ def dynamics_text(data: dict) -> str:
             f"{d['random gaussian']['hand_height']:.1f}; the goal circles at -1). The template's noise alone "
             "(uniform increments, sigma 0.1) drifts to a mean of sigma / 2 / theta = 0.33 on every torque, so the hand "
             "stays "
-            f"at a height of about {u['OU template 0.1']['hand_height']:.1f} on both arms, above the goal's circle, "
+            f"at a height of {d['OU template 0.1']['hand_height']:.1f} and {u['OU template 0.1']['hand_height']:.1f}, "
+            "above the goal's circle, "
             f"and touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
             f"{u['OU template 0.1']['any_reward']:.0%} of episodes. With sigma 0.01 (the report's table) the hand "
             "never leaves the bottom on either. The best controller of a small grid of gains scores "
