@@ -81,10 +81,11 @@ class LayerNormCritic(model.Critic):
         return self.fc3(x)
 
 
-def make_env(arms: int) -> gym.Env | gym.vector.VectorEnv:
+def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
     if arms == 1:
-        return gym.make(reacher_env.ENV_ID)
-    return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point")
+        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
+                        dynamics=dynamics)
 
 
 def main() -> None:
@@ -94,6 +95,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--preset", default="default", choices=sorted(A.PRESETS),
                         help="named config (agent.PRESETS) that --set overrides")
+    parser.add_argument("--dynamics", default=reacher_env.DEFAULT_DYNAMICS, choices=sorted(reacher_env.DYNAMICS),
+                        help="the env's dynamics")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--label", default="", help="suffix of the results key, for variants")
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
@@ -132,7 +135,7 @@ def main() -> None:
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     for seed in args.seeds:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
-        env = make_env(args.arms)
+        env = make_env(args.arms, args.dynamics)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
         agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env),
                         actor_class=actor_class, critic_class=critic_class)
@@ -141,9 +144,9 @@ def main() -> None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
             os.makedirs(checkpoint_dir, exist_ok=True)
         result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
-        evaluation = A.evaluate(make_env(20), agent, n_episodes=100, seed=10_000)  # after a stop too: quick
+        evaluation = A.evaluate(make_env(20, args.dynamics), agent, n_episodes=100, seed=10_000)  # quick
         entry = {
-            "seed": seed, "arms": args.arms, "budget": args.episodes, **result.to_entry(),
+            "seed": seed, "arms": args.arms, "budget": args.episodes, "dynamics": args.dynamics, **result.to_entry(),
             "eval_mean": round(float(evaluation.mean()), 2), "eval_std": round(float(evaluation.std()), 2),
             "preset": args.preset, "overrides": overrides, "config": dataclasses.asdict(cfg),
             "critic": args.critic, "layer_norm": args.layer_norm, "final_init": final_init,

@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+import results  # at the start: an entry records the commit this process started on
 from agent import SOLVED_SCORE, SOLVED_WINDOW, atomic_write, trailing_means
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -199,6 +200,7 @@ def main() -> None:
     parser.add_argument("--label", default="")
     parser.add_argument("--preset", default="default")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
+    parser.add_argument("--dynamics", default="damped", help="the env's dynamics (reacher_env.DYNAMICS)")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     parser.add_argument("--plot", default=None, help="PNG path (default: runs/sweep_<arms>arm<label>.png)")
     parser.add_argument("--summary-only", action="store_true", help="summarise recorded runs; run nothing")
@@ -208,7 +210,8 @@ def main() -> None:
     elapsed = None
     if not args.summary_only:
         bench_args = ["--arms", str(args.arms), "--episodes", str(args.episodes), "--prefix", args.prefix,
-                      "--label", args.label, "--preset", args.preset, "--results", args.results]
+                      "--label", args.label, "--preset", args.preset, "--dynamics", args.dynamics,
+                      "--results", args.results]
         if args.set:
             bench_args += ["--set", *args.set]
         elapsed = run_seeds(args.seeds, args.jobs, bench_args)
@@ -228,8 +231,6 @@ def main() -> None:
         print(f"{rate['seed_hours']:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
               f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
               f"episodes per hour ({args.jobs} at a time)")
-        import results
-
         results.save_result(args.results, harness_key(name, args.jobs, args.seeds),
                             {**rate, "seeds": sorted(args.seeds), "arms": args.arms,
                              **results.provenance(" ".join(["python benchmarks/sweep.py", *sys.argv[1:]]))})
