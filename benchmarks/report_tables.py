@@ -112,6 +112,7 @@ TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", 
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 PROBES = [
     SMALL_1ARM,
+    SCHEDULE_20ARM,
     Row("one arm, 5 updates of batch 128 every 10 steps, learning rates 3e-4, tau 3e-3",
         run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4]),
         fields=dict(twin_critics=False, learn_updates=5, batch_size=128, lr_actor=3e-4, lr_critic=3e-4, tau=3e-3)),
@@ -347,12 +348,27 @@ def reproduce_table(data: dict) -> str:
     return "\n".join([*lines, f"| the original report, on the Unity arm (one run) | {original} | solved at 264 |"])
 
 
+def reproduce_summary_table(data: dict) -> str:
+    """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
+    at = tuple(ORIGINAL_CURVE)
+    lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
+    names = {TEMPLATE_TEXT.name: "the template (text's schedule and noise), damped arm",
+             REPRODUCE[1].name: "the same, Unity's dynamics", REPORT_PRESET.name: "`report` preset (bugs fixed)"}
+    for row in [*REPRODUCE, REPORT_PRESET]:
+        runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
+        means = [", ".join(f"{trailing_means(e['scores'])[a - 1]:.2f}" for e in runs) for a in at]
+        solved = sum(e["solved_episode"] is not None for e in runs)
+        lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
+    original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
+    return "\n".join([*lines, f"| the original report, Unity arm | one run | {original} | at 264 |"])
+
+
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
-        "headline": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), FINAL_20ARM, SCHEDULE_20ARM]),
+        "headline": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), FINAL_20ARM]),
         "schedule_seeds": paired_table(data, [PREVIOUS_1ARM, DEFAULT_1ARM]),
         "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
@@ -373,6 +389,7 @@ def tables(data: dict) -> dict[str, str]:
         "physics": physics_table(),
         "dynamics": dynamics_table(data),
         "reproduce": reproduce_table(data),
+        "reproduce_summary": reproduce_summary_table(data),
     }
 
 
@@ -521,9 +538,9 @@ def schedules_text(data: dict) -> str:
     old_minutes = solve_episodes(old) * secs_new * ratio / 60
     return (f"**The schedule.** The default learns {c.learn_updates} times from batches of {c.batch_size} every "
             f"{c.learn_every} steps, where the previous default learnt {p.learn_updates} times from batches of "
-            f"{p.batch_size}: two thirds of the samples in a third of the updates, so an update's fixed cost is "
-            f"paid a third as often. On the {machine} an episode took {secs_new:.2f} s (two seeds side by side), "
-            f"and the previous schedule {ratio:.2f}x as long (`bench_budget`, the two timed in turns). On tuning "
+            f"{p.batch_size}: two thirds of the samples in a third of the updates. On the {machine} an episode "
+            f"took {secs_new:.2f} s (two seeds side by side), and the previous schedule {ratio:.2f}x as long "
+            "(`bench_budget`). On tuning "
             f"seeds 0-4 the default solved {sn['solved']} of {sn['runs']} at a median of "
             f"{_fmt(sn['median_episodes'])} episodes (worst {_fmt(sn['worst_episodes'])}) against the previous "
             f"default's {_fmt(so['median_episodes'])} (worst {_fmt(so['worst_episodes'])}, run on the AMD EPYC), "
@@ -536,9 +553,8 @@ def schedules_text(data: dict) -> str:
 def _twenty_arm_schedule(data: dict) -> str:
     """The sentence on twenty arms under one arm's schedule."""
     runs = sorted(_runs(data, SCHEDULE_20ARM), key=lambda e: e["seed"])
-    bests = " and ".join(f"{e['best_mean100']:.2f}" for e in runs)
-    return (f"Twenty arms on it ({seconds_an_episode(runs):.2f} s an episode) solved {summarise(runs)['solved']} of "
-            f"{len(runs)} seeds (best trailing means {bests}), so twenty arms keep the previous schedule.")
+    return (f"Twenty arms keep the previous schedule: on this one they solved {summarise(runs)['solved']} of "
+            f"{len(runs)} seeds (appendix A).")
 
 
 def ablation_text(data: dict) -> str:
@@ -569,36 +585,28 @@ def compare_text(data: dict) -> str:
 
 def reproduce_text(data: dict) -> str:
     """Section 5's conclusion on the original report: its DDPG on both dynamics, against its printed curve."""
-    def at_200(entries: list[dict]) -> str:
-        return " and ".join(f"{trailing_means(e['scores'])[199]:.2f}" for e in entries)
-
     damped, unity = (load_entries(data, [k for k in row.keys if find_entry(data, k) is not None])
                      for row in REPRODUCE)
     solved = {name: sum(e["solved_episode"] is not None for e in runs)
               for name, runs in (("damped", damped), ("unity", unity))}
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    if not unity:
-        return ("**Does the original report reproduce?** Not on the damped arm: its DDPG as the course template ran "
-                f"it reached trailing means of {at_200(damped)} at episode 200 (seeds {_seeds_text(damped)}), "
-                f"against the original's {ORIGINAL_CURVE[200]:.2f}. Its runs on Unity's dynamics are to come.")
     verdict = ("Not on this arm, with either dynamics" if not any(solved.values())
                else f"On the damped arm in {solved['damped']} of {len(damped)} runs, on Unity's dynamics in "
                     f"{solved['unity']} of {len(unity)}")
-    noise = (f"the template's noise alone holds the hand above the goal's circle on both arms (it touches the goal "
-             f"in {d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of "
-             "episodes)")
-    facts = (f"random play scores {u['random gaussian']['mean']:.2f} on Unity's dynamics, above all ten public "
-             f"figures (at most {max(PUBLIC_RANDOM):.2f}; {d['random gaussian']['mean']:.2f} on the damped arm), and "
-             f"the best controller {u['controller']['mean']:.2f} against {d['controller']['mean']:.2f}")
+    noise = (f"The template's noise alone holds the hand above the goal's circle on both arms (touching it in "
+             f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes)")
+    facts = (f"random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures (at most "
+             f"{max(PUBLIC_RANDOM):.2f}; damped: {d['random gaussian']['mean']:.2f}), and the best controller "
+             f"{u['controller']['mean']:.2f} (damped: {d['controller']['mean']:.2f})")
     if solved["unity"] <= solved["damped"]:
-        closing = (f"The damping is not what differs: {noise}, and Unity's dynamics match the published facts no "
-                   f"better: {facts}. So the default stays damped; appendix B measures both.")
+        closing = (f"The damping is not what differs. {noise}, and Unity's dynamics match the published facts no "
+                   f"better: {facts}. The default stays damped.")
     else:
-        closing = f"On both arms {noise}; {facts}."
-    return (f"**Does the original report reproduce?** {verdict}. Its DDPG as the course template ran it (every 5 "
-            f"steps, sigma 0.1) reached trailing means of {at_200(damped)} at episode 200 on the damped arm (seeds "
-            f"{_seeds_text(damped)}) and {at_200(unity)} on Unity's dynamics (seeds {_seeds_text(unity)}), against "
-            f"the original's {ORIGINAL_CURVE[200]:.2f}. {closing}")
+        closing = f"{noise}; on Unity's dynamics {facts}."
+    best = max(trailing_means(e["scores"])[199] for e in damped + unity)
+    return (f"**Does the original report reproduce?** {verdict}: the template's DDPG reached a trailing mean of at "
+            f"most {best:.2f} at episode 200 in {len(damped + unity)} runs, against the original's "
+            f"{ORIGINAL_CURVE[200]:.2f}. {closing}")
 
 
 SPEED_KEY = "speed/learner_phases_1thread"
