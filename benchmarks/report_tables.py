@@ -593,16 +593,20 @@ def reproduce_text(data: dict) -> str:
     verdict = ("Not on this arm, with either dynamics" if not any(solved.values())
                else f"On the damped arm in {solved['damped']} of {len(damped)} runs, on Unity's dynamics in "
                     f"{solved['unity']} of {len(unity)}")
-    noise = (f"The template's noise alone holds the hand above the goal's circle on both arms (touching it in "
-             f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes)")
+    touch = f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes"
     facts = (f"random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures (at most "
              f"{max(PUBLIC_RANDOM):.2f}; damped: {d['random gaussian']['mean']:.2f}), and the best controller "
              f"{u['controller']['mean']:.2f} (damped: {d['controller']['mean']:.2f})")
+    fixed = load_entries(data, REPORT_PRESET.keys)
     if solved["unity"] <= solved["damped"]:
-        closing = (f"The damping is not what differs. {noise}, and Unity's dynamics match the published facts no "
-                   f"better: {facts}. The default stays damped.")
+        closing = (f"The damping is not what differs: on Unity's dynamics the runs learnt no more. Nor is the "
+                   f"noise alone: the template's holds the hand above the goal's circle (touching it in {touch}), "
+                   f"yet the `report` preset, with Gaussian noise and the bugs fixed, solved "
+                   f"{sum(e['solved_episode'] is not None for e in fixed)} of {len(fixed)} too. Unity's dynamics "
+                   f"match the published facts no better: {facts}. The default stays damped.")
     else:
-        closing = f"{noise}; on Unity's dynamics {facts}."
+        closing = (f"The template's noise holds the hand above the goal's circle (touching it in {touch}); on Unity's "
+                   f"dynamics {facts}.")
     best = max(trailing_means(e["scores"])[199] for e in damped + unity)
     return (f"**Does the original report reproduce?** {verdict}: the template's DDPG reached a trailing mean of at "
             f"most {best:.2f} at episode 200 in {len(damped + unity)} runs, against the original's "
@@ -729,8 +733,10 @@ def dynamics_text(data: dict) -> str:
             f"and touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
             f"{u['OU template 0.1']['any_reward']:.0%} of episodes. With sigma 0.01 (the report's table) the hand "
             "never leaves the bottom on either. The best controller of a small grid of gains scores "
-            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. Everything "
-            "the agent sees and earns keeps the original's layout and scale, so the bar of 30 carries over.")
+            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. The "
+            "table's other differences (the axes, the quaternions' order, the hand's position in the observation, "
+            "the joints, the goal's turntable) were not measured against the original. Everything the agent sees "
+            "and earns keeps the original's layout and scale, so the bar of 30 carries over.")
 
 
 def physics_table() -> str:
