@@ -19,6 +19,7 @@ Plots, videos and the results file are in ``results.py``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -718,16 +719,12 @@ def load_weights(net: torch.nn.Module, path: str | os.PathLike, name: str | None
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:
         raise ValueError(f"{path!r} is not a PyTorch checkpoint of weights: {err}") from err
-    expected = net.state_dict()
-    if not isinstance(state, dict) or set(state) != set(expected):
-        got = sorted(state) if isinstance(state, dict) else type(state).__name__
-        raise ValueError(f"{path!r} is not a checkpoint of {name}: expected keys "
-                         f"{sorted(expected)}, got {got}")
-    for key, value in state.items():
-        if not isinstance(value, torch.Tensor) or value.shape != expected[key].shape:
-            shape = tuple(value.shape) if isinstance(value, torch.Tensor) else type(value).__name__
-            raise ValueError(f"{path!r} does not fit {name}: {key} has shape "
-                             f"{shape}, expected {tuple(expected[key].shape)}")
+    if not isinstance(state, dict):
+        raise ValueError(f"{path!r} is not a checkpoint of {name}: it holds a {type(state).__name__}, not a state_dict")
+    try:  # strict: net's keys, no others, each of net's shape; tried on a copy, so that a misfit changes nothing
+        copy.deepcopy(net).load_state_dict(state, strict=True)
+    except RuntimeError as err:
+        raise ValueError(f"{path!r} does not fit {name}: {err}") from err
     net.load_state_dict(state)
 
 

@@ -440,7 +440,7 @@ def test_save_then_load_restores_every_learning_network(tmp_path):
     fresh.learn(fresh.memory.sample(64))
     assert not torch.equal(before["fc2.weight"], fresh.critic2.fc2.weight)
     one = A.Agent(33, 4, A.DDPGConfig(seed=0, relabel_share=0.0, twin_critics=False))
-    with pytest.raises(ValueError, match=r"c.pth.*not a checkpoint of 1 Critic\(s\).*expected keys"):
+    with pytest.raises(ValueError, match=r"(?s)c.pth.*does not fit 1 Critic\(s\).*Unexpected key"):
         one.load(tmp_path / "a.pth", tmp_path / "c.pth")
 
 
@@ -474,12 +474,15 @@ def test_bad_checkpoints_raise_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="junk.pth.*not a PyTorch checkpoint"):
         agent.load(junk)
     torch.save(agent.critic.state_dict(), tmp_path / "critic.pth")
-    with pytest.raises(ValueError, match="critic.pth.*not a checkpoint of Actor.*expected keys"):
+    with pytest.raises(ValueError, match="(?s)critic.pth.*does not fit Actor.*Missing key"):
         agent.load(tmp_path / "critic.pth")
     torch.save(Actor(33, 4, 0, fc1_units=64).state_dict(), tmp_path / "small.pth")
-    with pytest.raises(ValueError, match=r"small.pth' does not fit Actor.*fc1.weight has shape \(64, 33\), "
-                                         r"expected \(256, 33\)"):
+    before = copy.deepcopy(agent.actor.state_dict())
+    with pytest.raises(ValueError, match=r"(?s)small.pth' does not fit Actor.*size mismatch for fc1.weight.*"
+                                         r"\[64, 33\].*\[256, 33\]"):
         agent.load(tmp_path / "small.pth")
+    after = agent.actor.state_dict()
+    assert all(torch.equal(before[k], after[k]) for k in before)  # a misfit leaves the weights as they were
 
 
 def test_failed_save_keeps_old_file(tmp_path, monkeypatch):
