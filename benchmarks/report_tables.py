@@ -147,7 +147,7 @@ TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, s
                     fields=dict(learn_every=5, ou_sigma=0.1))
 REPRODUCE = [TEMPLATE_TEXT,
              dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
-                                 keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1)], dynamics="unity")]
+                                 keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1, 2)], dynamics="unity")]
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [*REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
