@@ -143,7 +143,7 @@ REPORT_PRESET_PROBES = [
 ]
 # The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
 TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
-                    [f"reproduce/text/seed{seed}" for seed in (0, 1)], preset="report",
+                    [f"reproduce/text/seed{seed}" for seed in (0, 1, 2)], preset="report",
                     fields=dict(learn_every=5, ou_sigma=0.1))
 REPRODUCE = [TEMPLATE_TEXT,
              dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
