@@ -110,8 +110,11 @@ ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20
 TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
                fields=dict(PREVIOUS_SCHEDULE, target_noise=0.2, policy_delay=2))
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
+DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
+                         dynamics="unity")
 PROBES = [
     SMALL_1ARM,
+    DEFAULT_UNITY_1ARM,
     SCHEDULE_20ARM,
     Row("one arm, 5 updates of batch 128 every 10 steps, learning rates 3e-4, tau 3e-3",
         run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4]),
@@ -733,10 +736,24 @@ def dynamics_text(data: dict) -> str:
             f"and touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
             f"{u['OU template 0.1']['any_reward']:.0%} of episodes. With sigma 0.01 (the report's table) the hand "
             "never leaves the bottom on either. The best controller of a small grid of gains scores "
-            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. The "
+            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. "
+            + _default_on_unity(data) + " The "
             "table's other differences (the axes, the quaternions' order, the hand's position in the observation, "
             "the joints, the goal's turntable) were not measured against the original. Everything the agent sees "
             "and earns keeps the original's layout and scale, so the bar of 30 carries over.")
+
+
+def _default_on_unity(data: dict) -> str:
+    """The sentence on the project's default trained on Unity's dynamics."""
+    runs = sorted(_runs(data, DEFAULT_UNITY_1ARM), key=lambda e: e["seed"])
+    damped_runs = _runs(data, DEFAULT_1ARM)
+    damped = summarise(damped_runs)
+    bests = ", ".join(f"{e['best_mean100']:.2f}" for e in runs)
+    evals = ", ".join(f"{e['eval_mean']:.2f}" for e in runs)
+    return (f"The project's default DDPG on Unity's dynamics solved {summarise(runs)['solved']} of {len(runs)} "
+            f"seeds ({_seeds_text(runs)}) within {runs[0]['budget']} episodes (best trailing means {bests}; "
+            f"greedy, at the end, {evals}), where on the damped arm it solved {damped['solved']} of "
+            f"{damped['runs']} (seeds {_seeds_text(damped_runs)}).")
 
 
 def physics_table() -> str:
