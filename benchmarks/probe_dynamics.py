@@ -62,7 +62,7 @@ def noise_policy(noise: A.OUNoise) -> Callable[[np.ndarray], np.ndarray]:
     return lambda obs: np.clip(noise.sample(), -1.0, 1.0)
 
 
-def policies(env: gym.Env, episode: int) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
+def policies(episode: int) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
     """Every noise policy for episode ``episode``, each with its own fresh generator seeded ``episode``."""
     rng_u, rng_g = np.random.default_rng(episode), np.random.default_rng(episode)
     made = {"random uniform": lambda obs: rng_u.uniform(-1.0, 1.0, 4),
@@ -85,7 +85,7 @@ def probe(dynamics: str, episodes: int) -> dict:
     physics = env.unwrapped.physics
     runs: dict[str, tuple[list[float], list[float]]] = {}
     for i in range(episodes):
-        for name, policy in policies(env, i).items():
+        for name, policy in policies(i).items():
             score, height = play(env, policy, EVAL_SEED + i)
             runs.setdefault(name, ([], []))
             runs[name][0].append(score)

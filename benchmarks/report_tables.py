@@ -588,8 +588,7 @@ def compare_text(data: dict) -> str:
 
 def reproduce_text(data: dict) -> str:
     """Section 5's conclusion on the original report: its DDPG on both dynamics, against its printed curve."""
-    damped, unity = (load_entries(data, [k for k in row.keys if find_entry(data, k) is not None])
-                     for row in REPRODUCE)
+    damped, unity = (_runs(data, row) for row in REPRODUCE)
     solved = {name: sum(e["solved_episode"] is not None for e in runs)
               for name, runs in (("damped", damped), ("unity", unity))}
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
