@@ -75,7 +75,7 @@ PREVIOUS_SCHEDULE = agent.PREVIOUS_SCHEDULE
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
-DEFAULT_1ARM = Row("default, one arm", run_keys("tuning", 1, "_u5b256", list(range(5))))
+DEFAULT_1ARM = Row("default, one arm, tuning seeds", run_keys("tuning", 1, "_u5b256", list(range(5))))
 # A cheaper candidate: the same schedule with networks of 128/64. It failed its first seed, so it stopped there.
 SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
                  fields=dict(actor_units=(128, 64), critic_units=(128, 64)))
@@ -104,11 +104,18 @@ ABLATIONS = [
     Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
 ]
 # Twenty arms: the default (TD3's three tricks, the previous schedule); it ran first as a probe, its settings by --set.
-FINAL_20ARM = Row("default, twenty arms", run_keys("tuning", 20, "_td3", list(range(6))), arms=20)
+FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "_td3", list(range(6))), arms=20)
 ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
                        arms=20, fields=TD3_OFF)]
 TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
                fields=dict(PREVIOUS_SCHEDULE, target_noise=0.2, policy_delay=2))
+# The frozen default, run once on seeds that chose nothing (tuning used seeds 0-13 only): the headline's runs.
+TUNING_SEEDS = range(14)
+"""The seeds every config was chosen on."""
+EVAL_SEEDS = {1: range(100, 120), 20: range(100, 110)}
+"""The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
+EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
+EVAL_20ARM = Row("default, twenty arms, evaluation seeds", run_keys("eval", 20, "", list(EVAL_SEEDS[20])), arms=20)
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
                          dynamics="unity")
@@ -153,7 +160,8 @@ REPRODUCE = [TEMPLATE_TEXT,
                                  keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1, 2)], dynamics="unity")]
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
-ROWS: list[Row] = [*REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
+ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM,
+                   *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""
 
@@ -371,7 +379,9 @@ def tables(data: dict) -> dict[str, str]:
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "by_goal": by_goal_table(data),
-        "headline": sweep_table(data, [DEFAULT_1ARM, PREVIOUS_1ARM.seeds(*range(5)), FINAL_20ARM]),
+        "headline": aggregate_table(data, [EVAL_1ARM, EVAL_20ARM, DEFAULT_1ARM, FINAL_20ARM]),
+        "seeds_eval_1arm": per_seed_table(data, EVAL_1ARM),
+        "seeds_eval_20arm": per_seed_table(data, EVAL_20ARM),
         "schedule_seeds": paired_table(data, [PREVIOUS_1ARM, DEFAULT_1ARM]),
         "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
@@ -415,7 +425,9 @@ def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[s
     point, interval = rly.get_interval_estimates(
         {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
         random_state=np.random.RandomState(seed))
-    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval["x"]
+    # A bound among unsolved runs comes back NaN (the percentile interpolates inf - inf): it is "> budget".
+    interval = np.where(np.isnan(interval["x"]), math.inf, interval["x"])
+    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval
     return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
             "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
 
@@ -441,23 +453,53 @@ def _machine(entries: list[dict]) -> str:
     return cpus.pop()
 
 
+def aggregate_table(data: dict, rows: list[Row]) -> str:
+    """Section 5's table: solve rate, median and IQM with 95% intervals (rliable), worst seed, cost on one machine.
+
+    The cost is seconds an episode and median minutes to solve, on the one CPU a row's runs ran on.
+    """
+    lines = ["| configuration | seeds (budget) | solved | median episodes (95% CI) | IQM (95% CI) | worst "
+             "| seconds an episode | median minutes | machine |", "|---" * 9 + "|"]
+    for row in rows:
+        runs = _runs(data, row)
+        a, s = aggregates(runs), summarise(runs)
+        lines.append(f"| {row.name} | {_seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
+                     f"| {_fmt(a['median'])} ({_interval(a['median_ci'])}) | {_fmt(a['iqm'])} "
+                     f"({_interval(a['iqm_ci'])}) | {_fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
+                     f"| {_fmt(s['median_minutes'], 1)} | {_machine(runs)} |")
+    return "\n".join(lines)
+
+
+def _worst(a: dict[str, Any], budget: int) -> str:
+    """The worst seed, or how many did not solve."""
+    unsolved = a["runs"] - a["solved"]
+    return f"worst {_fmt(a['worst'])}" if not unsolved else f"{unsolved} not solved within {budget}"
+
+
 def headline_text(data: dict) -> str:
-    """The report's first paragraph: how the default did, one arm and twenty, with the notebook's run."""
-    one, twenty, nb = _runs(data, DEFAULT_1ARM), _runs(data, FINAL_20ARM), data["notebook"]
-    a, s, a20 = aggregates(one), summarise(one), aggregates(twenty)
+    """The report's first paragraph: the frozen default on the evaluation seeds, one arm and twenty.
+
+    Then the notebook's run and, apart from those, the tuning seeds the default was chosen on.
+    """
+    one, twenty, tuned = _runs(data, EVAL_1ARM), _runs(data, EVAL_20ARM), _runs(data, DEFAULT_1ARM)
+    nb = data["notebook"]
+    a, s, a20, s20 = aggregates(one), summarise(one), aggregates(twenty), summarise(twenty)
     c = agent.DDPGConfig()
-    seeds = _seeds_text(one)
     return (f"**Headline.** DDPG with goal relabelling and twin critics, learning {c.learn_updates} times from "
-            f"batches of {c.batch_size} every {c.learn_every} steps, solved one arm on **{a['solved']} of "
-            f"{a['runs']} seeds** within {s['budget']} episodes: median **{_fmt(a['median'])} episodes** (95% "
-            f"bootstrap interval {_interval(a['median_ci'])}), interquartile mean {a['iqm']:.0f} "
-            f"({_interval(a['iqm_ci'])}), worst {_fmt(a['worst'])}; the original report solved at 264. The median "
-            f"run took **{s['median_minutes']:.1f} minutes** on a 2-core {_machine(one)} (two seeds side by side, "
-            f"one thread each); the notebook's run, alone, solved at episode {nb['solved_episode']} in "
-            f"{nb['solved_minutes']:.1f} minutes. Twenty arms, with TD3's three tricks on the previous schedule, "
-            f"solved {a20['solved']} of {a20['runs']} seeds within {summarise(twenty)['budget']} episodes, median "
-            f"{_fmt(a20['median'])} (interquartile mean {a20['iqm']:.0f}). All of these are tuning seeds: the "
-            f"one-arm schedule was chosen on seeds {seeds}; runs on seeds nobody tuned on are still to come.")
+            f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
+            f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
+            f"{s['budget']} episodes, median **{_fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
+            f"{_interval(a['median_ci'])}), interquartile mean {_fmt(a['iqm'])} ({_interval(a['iqm_ci'])}), "
+            f"{_worst(a, s['budget'])}; the original report solved at 264. Twenty arms (TD3's three tricks, the "
+            f"previous schedule) solved {a20['solved']} of {a20['runs']} seeds ({_seeds_text(twenty)}) within "
+            f"{s20['budget']}: median {_fmt(a20['median'])} ({_interval(a20['median_ci'])}), interquartile mean "
+            f"{_fmt(a20['iqm'])} ({_interval(a20['iqm_ci'])}), {_worst(a20, s20['budget'])}. On a 2-core "
+            f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
+            f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
+            f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
+            f"alone, solved at episode {nb['solved_episode']} in {nb['solved_minutes']:.1f} minutes. The config "
+            f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}; its schedule on seeds "
+            f"{_seeds_text(tuned)}, where it solved {summarise(tuned)['solved']} of {len(tuned)}.")
 
 
 def task_text() -> str:
@@ -574,16 +616,15 @@ def ablation_text(data: dict) -> str:
 
 
 def compare_text(data: dict) -> str:
-    """The sentence under the published results: where our medians fall."""
-    one, twenty = summarise(_runs(data, DEFAULT_1ARM)), summarise(_runs(data, FINAL_20ARM))
-    beat = ("every seed solved before the best public one-arm result (197)" if one["worst_episodes"] < 197
-            else f"its worst seed ({_fmt(one['worst_episodes'])}) solved later than the best public one-arm result "
-                 "(197)")
+    """The sentence under the published results: where the evaluation seeds' medians fall."""
+    runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
+    one = summarise(runs)
+    before = sum(e["solved_episode"] is not None and e["solved_episode"] < 197 for e in runs)
     within = "within" if 100 <= twenty["median_episodes"] <= 132 else "outside"
-    return (f"Our one-arm median of {_fmt(one['median_episodes'])} episodes over {one['runs']} tuning seeds is "
-            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and {beat}; twenty arms' "
-            f"median of {_fmt(twenty['median_episodes'])} over {twenty['runs']} seeds is {within} the public range "
-            "(100 to 132).")
+    return (f"Over the evaluation seeds, our one-arm median of {_fmt(one['median_episodes'])} episodes is "
+            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and {before} of "
+            f"{one['runs']} seeds solved before the best public one-arm result (197); twenty arms' median of "
+            f"{_fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
 def reproduce_text(data: dict) -> str:
@@ -828,8 +869,10 @@ def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
     plt.close(fig)
 
 
-PLOTS = {"seeds.png": ([DEFAULT_1ARM, PREVIOUS_1ARM], "One arm: the default and the previous default"),
-         "seeds_20arm.png": ([FINAL_20ARM, SCHEDULE_20ARM], "Twenty arms: the default and one arm's schedule")}
+PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, PREVIOUS_1ARM],
+                       "One arm: the default on evaluation and tuning seeds, and the previous default"),
+         "seeds_20arm.png": ([EVAL_20ARM, FINAL_20ARM, SCHEDULE_20ARM],
+                             "Twenty arms: the default on evaluation and tuning seeds, and one arm's schedule")}
 """The report's seed plots: file name, rows and title."""
 
 

@@ -92,11 +92,43 @@ def test_every_report_row_ran_the_config_it_names():
             assert e.get("dynamics", "damped") == row.dynamics, e["key"]  # runs before the option had today's
             assert e.get("critic", "paper") == "paper" and not e.get("layer_norm", False), e["key"]
             assert e.get("final_init", 3e-3) == 3e-3, e["key"]
-    for row in (rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's rows are today's defaults
+    for row in (rt.EVAL_1ARM, rt.EVAL_20ARM, rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's: today's defaults
         assert row.preset == "default" and not row.fields, row.name
         assert all(not e["stopped"] for e in sweep.load_entries(RESULTS, row.keys)), row.name
     assert NOTEBOOK_RUN["config"] == _as_recorded(A.DDPGConfig.for_arms(1, seed=NOTEBOOK_RUN["seed"])), \
         "the notebook's recorded run is of another config than today's default: rerun it"
+
+
+EVAL_BUDGETS = {1: 200, 20: 150}
+"""The episodes each evaluation run was given, by arms."""
+
+
+def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
+    """The headline's evaluation runs: every listed seed, none used by a row the choice rested on, one CPU each."""
+    import sweep
+
+    evaluation = {1: rt.EVAL_1ARM, 20: rt.EVAL_20ARM}
+    tuned = {int(k.rsplit("/seed", 1)[1]) for r in rt.ROWS if r not in evaluation.values() for k in r.keys}
+    assert tuned <= set(rt.TUNING_SEEDS), sorted(tuned - set(rt.TUNING_SEEDS))
+    for arms, row in evaluation.items():
+        entries = sweep.load_entries(RESULTS, row.keys)
+        assert sorted(e["seed"] for e in entries) == list(rt.EVAL_SEEDS[arms]), row.name
+        assert not tuned & set(rt.EVAL_SEEDS[arms]), row.name
+        assert all(e["config_episodes"] == EVAL_BUDGETS[arms] and not e["stopped"] for e in entries), row.name
+        assert len({e["machine"] for e in entries}) == 1, f"{row.name}: minutes compare within one machine"
+        assert all(e["key"].startswith("eval/") for e in entries)
+
+
+def test_aggregates_order_an_unsolved_run_after_every_solved_one():
+    """rliable's median and IQM over runs where one did not solve: it counts as beyond the budget, never a number."""
+    runs = [{"solved_episode": x} for x in (120, 130, 140, 150, 160, 170, 180, 190, 200, None)]
+    a = rt.aggregates(runs, reps=2_000)
+    assert (a["runs"], a["solved"], a["worst"]) == (10, 9, float("inf"))
+    assert a["median"] == 165 and a["iqm"] == pytest.approx(165)  # the middle half: 140-190
+    assert a["median_ci"][0] <= 165 <= a["median_ci"][1] and a["iqm_ci"][0] < 165 < a["iqm_ci"][1]
+    half_unsolved = rt.aggregates([{"solved_episode": x} for x in (100, 110, None, None)], reps=2_000)
+    assert half_unsolved["iqm"] == float("inf") and half_unsolved["median_ci"][1] == float("inf")
+    assert "> budget" in rt._interval(half_unsolved["median_ci"])
 
 
 def test_budget_records_timed_todays_variants():
