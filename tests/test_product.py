@@ -71,6 +71,16 @@ REMOVED_FIELDS = {"n_step": 1}
 """Config fields that runs recorded and the code no longer has, with the one value today's code behaves as."""
 
 
+def config_mismatches(recorded: dict, want: dict) -> list[str]:
+    """The fields where a run's recorded config differs from ``want`` (a config as results.json holds it).
+
+    Fields added since the run are not compared (it could not record them), so a new config field breaks no
+    record; a field removed since must have held the value today's code behaves as (:data:`REMOVED_FIELDS`).
+    """
+    return [f"{name} was {value!r}, expected {want.get(name, REMOVED_FIELDS.get(name))!r}"
+            for name, value in recorded.items() if value != (want[name] if name in want else REMOVED_FIELDS[name])]
+
+
 def test_every_report_row_ran_the_config_it_names():
     """Each run a report row quotes trained with the config the row names, field by field as the run recorded it.
 
@@ -83,11 +93,7 @@ def test_every_report_row_ran_the_config_it_names():
         entries = sweep.load_entries(RESULTS, row.keys)  # raises if a listed run is missing
         assert entries, row.name
         for e in entries:
-            want = row.config(e["seed"])
-            got = e["config"]
-            for name, value in got.items():
-                expected = want[name] if name in want else REMOVED_FIELDS[name]
-                assert value == expected, f"{e['key']} ({row.name}): {name} was {value!r}, the row names {expected!r}"
+            assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
             assert e.get("arms", row.arms) == row.arms, e["key"]
             assert e.get("dynamics", "damped") == row.dynamics, e["key"]  # runs before the option had today's
             assert e.get("critic", "paper") == "paper" and not e.get("layer_norm", False), e["key"]
@@ -95,8 +101,19 @@ def test_every_report_row_ran_the_config_it_names():
     for row in (rt.EVAL_1ARM, rt.EVAL_20ARM, rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's: today's defaults
         assert row.preset == "default" and not row.fields, row.name
         assert all(not e["stopped"] for e in sweep.load_entries(RESULTS, row.keys)), row.name
-    assert NOTEBOOK_RUN["config"] == _as_recorded(A.DDPGConfig.for_arms(1, seed=NOTEBOOK_RUN["seed"])), \
+    today = _as_recorded(A.DDPGConfig.for_arms(1, seed=NOTEBOOK_RUN["seed"]))
+    assert not config_mismatches(NOTEBOOK_RUN["config"], today), \
         "the notebook's recorded run is of another config than today's default: rerun it"
+
+
+def test_a_config_field_added_since_a_run_breaks_no_record():
+    """config_mismatches compares what a run recorded: a new field is skipped, a changed or removed one is named."""
+    today = _as_recorded(A.DDPGConfig())
+    recorded = {k: v for k, v in today.items() if k != "policy_delay"}  # as if policy_delay came later
+    assert config_mismatches(recorded, today) == []
+    assert config_mismatches(dict(recorded, n_step=1), today) == []
+    assert config_mismatches(dict(recorded, tau=0.5), today) == [f"tau was 0.5, expected {today['tau']!r}"]
+    assert config_mismatches(dict(recorded, n_step=3), today) == ["n_step was 3, expected 1"]
 
 
 EVAL_BUDGETS = {1: 200, 20: 150}
@@ -137,7 +154,8 @@ def test_budget_records_timed_todays_variants():
 
     for arms in (1, 20):
         entry = RESULTS[f"budget/{arms}arm"]
-        assert entry["default_config"] == _as_recorded(A.DDPGConfig.for_arms(arms, seed=0)), "rerun bench_budget"
+        assert not config_mismatches(entry["default_config"], _as_recorded(A.DDPGConfig.for_arms(arms, seed=0))), \
+            "rerun bench_budget"
         assert entry["target_minutes"] == bench_budget.TARGET_MINUTES[arms] and entry["threads"] == 1
         rows = {r["variant"]: r for r in entry["rows"]}
         assert list(rows) == list(bench_budget.VARIANTS)
