@@ -26,7 +26,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from sweep import _fmt, find_entry, load_entries, run_keys, summarise, summary_row, trailing_means
+from sweep import (
+    _fmt,
+    aggregates,
+    find_entry,
+    interval_text,
+    load_entries,
+    run_keys,
+    solve_episodes,
+    summarise,
+    summary_row,
+    trailing_means,
+)
 
 import agent
 
@@ -407,35 +418,6 @@ def tables(data: dict) -> dict[str, str]:
 
 
 # --- aggregates and sentences ---------------------------------------------------------
-def solve_episodes(entries: list[dict]) -> np.ndarray:
-    """Each run's solving episode, inf where it did not solve within its budget: (runs,)."""
-    return np.array([e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries], float)
-
-
-def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[str, Any]:
-    """The solve episode's median and interquartile mean with 95% bootstrap intervals (rliable), as Agarwal et al.
-
-    An unsolved run counts as infinitely many episodes (its place in the order is all that is known), so an
-    aggregate or a bound that reaches one is "> budget". One task, so the stratified bootstrap is over runs.
-    """
-    from rliable import library as rly
-    from rliable import metrics
-
-    x = solve_episodes(entries)[:, None]  # (runs, tasks = 1)
-    point, interval = rly.get_interval_estimates(
-        {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
-        random_state=np.random.RandomState(seed))
-    # A bound among unsolved runs comes back NaN (the percentile interpolates inf - inf): it is "> budget".
-    interval = np.where(np.isnan(interval["x"]), math.inf, interval["x"])
-    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval
-    return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
-            "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
-
-
-def _interval(ci: tuple[float, float]) -> str:
-    return f"{_fmt(ci[0])}-{_fmt(ci[1])}"
-
-
 def seconds_an_episode(entries: list[dict]) -> float:
     """Wall seconds an episode over recorded runs, each weighted by its episodes."""
     return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
@@ -464,8 +446,8 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
         runs = _runs(data, row)
         a, s = aggregates(runs), summarise(runs)
         lines.append(f"| {row.name} | {_seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
-                     f"| {_fmt(a['median'])} ({_interval(a['median_ci'])}) | {_fmt(a['iqm'])} "
-                     f"({_interval(a['iqm_ci'])}) | {_fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
+                     f"| {_fmt(a['median'])} ({interval_text(a['median_ci'])}) | {_fmt(a['iqm'])} "
+                     f"({interval_text(a['iqm_ci'])}) | {_fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
                      f"| {_fmt(s['median_minutes'], 1)} | {_machine(runs)} |")
     return "\n".join(lines)
 
@@ -489,11 +471,11 @@ def headline_text(data: dict) -> str:
             f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
             f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
             f"{s['budget']} episodes, median **{_fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
-            f"{_interval(a['median_ci'])}), interquartile mean {_fmt(a['iqm'])} ({_interval(a['iqm_ci'])}), "
+            f"{interval_text(a['median_ci'])}), interquartile mean {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])}), "
             f"{_worst(a, s['budget'])}; the original report solved at 264. Twenty arms (TD3's three tricks, the "
             f"previous schedule) solved {a20['solved']} of {a20['runs']} seeds ({_seeds_text(twenty)}) within "
-            f"{s20['budget']}: median {_fmt(a20['median'])} ({_interval(a20['median_ci'])}), interquartile mean "
-            f"{_fmt(a20['iqm'])} ({_interval(a20['iqm_ci'])}), {_worst(a20, s20['budget'])}. On a 2-core "
+            f"{s20['budget']}: median {_fmt(a20['median'])} ({interval_text(a20['median_ci'])}), interquartile mean "
+            f"{_fmt(a20['iqm'])} ({interval_text(a20['iqm_ci'])}), {_worst(a20, s20['budget'])}. On a 2-core "
             f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
             f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
             f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "

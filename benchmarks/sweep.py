@@ -26,6 +26,8 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
+from typing import Any
 
 import numpy as np
 
@@ -90,6 +92,41 @@ def summarise(entries: list[dict]) -> dict:
         "median_minutes": _median(minutes), "eval_mean": float(np.mean([e["eval_mean"] for e in entries])),
         "train_minutes": float(sum(e["wall_minutes"] for e in entries)),
     }
+
+
+def solve_episodes(entries: list[dict]) -> np.ndarray:
+    """Each run's solving episode, inf where it did not solve within its budget: (runs,)."""
+    return np.array([e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries], float)
+
+
+def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[str, Any]:
+    """The solve episode's median and interquartile mean with 95% bootstrap intervals (rliable), as Agarwal et al.
+
+    An unsolved run counts as infinitely many episodes (its place in the order is all that is known), so an
+    aggregate or a bound that reaches one is "> budget". One task, so the stratified bootstrap is over runs.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    x = solve_episodes(entries)[:, None]  # (runs, tasks = 1)
+    with warnings.catch_warnings():
+        # rliable 1.2 hands arch the random_state that arch 7 deprecates (it still makes the intervals repeatable),
+        # and the percentiles of resamples with unsolved runs compute inf - inf: both handled here, so quiet.
+        warnings.simplefilter("ignore", FutureWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        point, interval = rly.get_interval_estimates(
+            {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
+            random_state=np.random.RandomState(seed))
+    # A bound among unsolved runs comes back NaN (the percentile interpolates inf - inf): it is "> budget".
+    interval = np.where(np.isnan(interval["x"]), math.inf, interval["x"])
+    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval
+    return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
+            "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
+
+
+def interval_text(ci: tuple[float, float]) -> str:
+    """A 95% interval as "lo-hi", a bound among unsolved runs as "> budget"."""
+    return f"{_fmt(ci[0])}-{_fmt(ci[1])}"
 
 
 def summary_row(name: str, s: dict) -> str:
@@ -222,6 +259,10 @@ def main() -> None:
     name = f"{args.prefix}/{args.arms}arm{args.label}"
     print(SUMMARY_HEADER)
     print(summary_row(name, s))
+    a = aggregates(entries)
+    print(f"solved {a['solved']}/{a['runs']}; solve episode: median {_fmt(a['median'])} (95% stratified-bootstrap "
+          f"interval {interval_text(a['median_ci'])}), IQM {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])}), worst "
+          f"{_fmt(a['worst'])} (rliable)")
     print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
           f"machines: {sorted({e['machine'] for e in entries})}")
     if elapsed is not None:

@@ -145,7 +145,7 @@ def test_aggregates_order_an_unsolved_run_after_every_solved_one():
     assert a["median_ci"][0] <= 165 <= a["median_ci"][1] and a["iqm_ci"][0] < 165 < a["iqm_ci"][1]
     half_unsolved = rt.aggregates([{"solved_episode": x} for x in (100, 110, None, None)], reps=2_000)
     assert half_unsolved["iqm"] == float("inf") and half_unsolved["median_ci"][1] == float("inf")
-    assert "> budget" in rt._interval(half_unsolved["median_ci"])
+    assert "> budget" in rt.interval_text(half_unsolved["median_ci"])
 
 
 def test_budget_records_timed_todays_variants():
