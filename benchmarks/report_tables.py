@@ -452,10 +452,14 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def _worst(a: dict[str, Any], budget: int) -> str:
-    """The worst seed, or how many did not solve."""
-    unsolved = a["runs"] - a["solved"]
-    return f"worst {_fmt(a['worst'])}" if not unsolved else f"{unsolved} not solved within {budget}"
+def _worst(runs: list[dict]) -> str:
+    """The worst seed, or how many did not solve and how far they got."""
+    unsolved = sorted((e for e in runs if e["solved_episode"] is None), key=lambda e: e["seed"])
+    if not unsolved:
+        return f"worst {max(e['solved_episode'] for e in runs)}"
+    bests = ", ".join(f"{e['best_mean100']:.2f}" for e in unsolved)
+    return (f"{len(unsolved)} not solved within {unsolved[0]['config_episodes']} (best trailing "
+            f"mean{'s' if len(unsolved) > 1 else ''} {bests})")
 
 
 def headline_text(data: dict) -> str:
@@ -472,16 +476,18 @@ def headline_text(data: dict) -> str:
             f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
             f"{s['budget']} episodes, median **{_fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
             f"{interval_text(a['median_ci'])}), interquartile mean {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])}), "
-            f"{_worst(a, s['budget'])}; the original report solved at 264. Twenty arms (TD3's three tricks, the "
+            f"{_worst(one)}; the original report solved at 264. Twenty arms (TD3's three tricks, the "
             f"previous schedule) solved {a20['solved']} of {a20['runs']} seeds ({_seeds_text(twenty)}) within "
             f"{s20['budget']}: median {_fmt(a20['median'])} ({interval_text(a20['median_ci'])}), interquartile mean "
-            f"{_fmt(a20['iqm'])} ({interval_text(a20['iqm_ci'])}), {_worst(a20, s20['budget'])}. On a 2-core "
+            f"{_fmt(a20['iqm'])} ({interval_text(a20['iqm_ci'])}), {_worst(twenty)}. On a 2-core "
             f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
             f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
             f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
             f"alone, solved at episode {nb['solved_episode']} in {nb['solved_minutes']:.1f} minutes. The config "
             f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}; its schedule on seeds "
-            f"{_seeds_text(tuned)}, where it solved {summarise(tuned)['solved']} of {len(tuned)}.")
+            f"{_seeds_text(tuned)}, where it solved {summarise(tuned)['solved']} of {len(tuned)}"
+            + (": the tuning seeds overstated how often it solves." if a["solved"] / a["runs"] <
+               summarise(tuned)["solved"] / len(tuned) else "."))
 
 
 def task_text() -> str:

@@ -125,8 +125,8 @@ def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[s
 
 
 def interval_text(ci: tuple[float, float]) -> str:
-    """A 95% interval as "lo-hi", a bound among unsolved runs as "> budget"."""
-    return f"{_fmt(ci[0])}-{_fmt(ci[1])}"
+    """A 95% interval as "lo-hi", or "lo to > budget" where a bound falls among unsolved runs."""
+    return f"{_fmt(ci[0])}-{_fmt(ci[1])}" if math.isfinite(ci[1]) else f"{_fmt(ci[0])} to {_fmt(ci[1])}"
 
 
 def summary_row(name: str, s: dict) -> str:
