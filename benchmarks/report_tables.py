@@ -469,7 +469,7 @@ def headline_text(data: dict) -> str:
     """
     one, twenty, tuned = _runs(data, EVAL_1ARM), _runs(data, EVAL_20ARM), _runs(data, DEFAULT_1ARM)
     nb = data["notebook"]
-    a, s, a20, s20 = aggregates(one), summarise(one), aggregates(twenty), summarise(twenty)
+    a, s, a20, s20, t = aggregates(one), summarise(one), aggregates(twenty), summarise(twenty), summarise(tuned)
     c = agent.DDPGConfig()
     return (f"**Headline.** DDPG with goal relabelling and twin critics, learning {c.learn_updates} times from "
             f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
@@ -484,10 +484,10 @@ def headline_text(data: dict) -> str:
             f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
             f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
             f"alone, solved at episode {nb['solved_episode']} in {nb['solved_minutes']:.1f} minutes. The config "
-            f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}; its schedule on seeds "
-            f"{_seeds_text(tuned)}, where it solved {summarise(tuned)['solved']} of {len(tuned)}"
-            + (": the tuning seeds overstated how often it solves." if a["solved"] / a["runs"] <
-               summarise(tuned)["solved"] / len(tuned) else "."))
+            f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}, its schedule on seeds "
+            f"{_seeds_text(tuned)}, where it solved {t['solved']} of {t['runs']}"
+            + (": the tuning seeds overstated how often it solves." if a["solved"] / a["runs"] < t["solved"] / t["runs"]
+               else "."))
 
 
 def task_text() -> str:
