@@ -452,14 +452,21 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
+def _iqm_text(a: dict[str, Any]) -> str:
+    """The interquartile mean with its interval, or why it is beyond the budget."""
+    if math.isinf(a["iqm"]):
+        return "interquartile mean beyond the budget (unsolved seeds in the middle half)"
+    return f"interquartile mean {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])})"
+
+
 def _worst(runs: list[dict]) -> str:
     """The worst seed, or how many did not solve and how far they got."""
     unsolved = sorted((e for e in runs if e["solved_episode"] is None), key=lambda e: e["seed"])
     if not unsolved:
         return f"worst {max(e['solved_episode'] for e in runs)}"
-    bests = ", ".join(f"{e['best_mean100']:.2f}" for e in unsolved)
-    return (f"{len(unsolved)} not solved within {unsolved[0]['config_episodes']} (best trailing "
-            f"mean{'s' if len(unsolved) > 1 else ''} {bests})")
+    bests = sorted(e["best_mean100"] for e in unsolved)
+    reached = f"mean {bests[0]:.2f}" if len(bests) == 1 else f"means {bests[0]:.2f} to {bests[-1]:.2f}"
+    return f"{len(unsolved)} not solved within {unsolved[0]['config_episodes']} (best trailing {reached})"
 
 
 def headline_text(data: dict) -> str:
@@ -475,11 +482,10 @@ def headline_text(data: dict) -> str:
             f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
             f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
             f"{s['budget']} episodes, median **{_fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
-            f"{interval_text(a['median_ci'])}), interquartile mean {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])}), "
-            f"{_worst(one)}; the original report solved at 264. Twenty arms (TD3's three tricks, the "
-            f"previous schedule) solved {a20['solved']} of {a20['runs']} seeds ({_seeds_text(twenty)}) within "
-            f"{s20['budget']}: median {_fmt(a20['median'])} ({interval_text(a20['median_ci'])}), interquartile mean "
-            f"{_fmt(a20['iqm'])} ({interval_text(a20['iqm_ci'])}), {_worst(twenty)}. On a 2-core "
+            f"{interval_text(a['median_ci'])}), {_iqm_text(a)}, {_worst(one)}; the original report solved at 264. "
+            f"Twenty arms (TD3's three tricks, the previous schedule) solved {a20['solved']} of {a20['runs']} seeds "
+            f"({_seeds_text(twenty)}) within {s20['budget']}: median {_fmt(a20['median'])} "
+            f"({interval_text(a20['median_ci'])}), {_iqm_text(a20)}, {_worst(twenty)}. On a 2-core "
             f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
             f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
             f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
