@@ -5,7 +5,8 @@ them at once: two on this 2-core machine), so each seed's run lands in
 results.json the moment it ends, under ``<prefix>/<arms>arm<label>/seed<seed>``,
 and a sweep cut short loses only the seeds still running (a killed seed is
 recorded as far as it got, flagged ``stopped``). Then it prints, for the
-configuration: the solve rate, the median and worst episodes to solve, the
+configuration: the solve rate, the median and worst episodes to solve (and
+rliable's median and IQM with 95% stratified-bootstrap intervals), the
 median minutes to solve, the greedy evaluation's mean, and the seed-hours of
 training per hour of the sweep; and it draws each seed's trailing-100 mean.
 
