@@ -20,6 +20,7 @@ of a sweep where half the seeds failed is "> budget".
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -105,11 +106,18 @@ def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[s
 
     An unsolved run counts as infinitely many episodes (its place in the order is all that is known), so an
     aggregate or a bound that reaches one is "> budget". One task, so the stratified bootstrap is over runs.
+    The bootstrap takes seconds, so each set of solve episodes is computed once (the report quotes a row twice).
     """
+    return dict(_aggregates(tuple(solve_episodes(entries)), reps, seed))
+
+
+@functools.cache
+def _aggregates(episodes: tuple[float, ...], reps: int, seed: int) -> dict[str, Any]:
+    """:func:`aggregates` of the solve episodes (inf: unsolved); the same seed gives the same intervals."""
     from rliable import library as rly
     from rliable import metrics
 
-    x = solve_episodes(entries)[:, None]  # (runs, tasks = 1)
+    x = np.array(episodes, float)[:, None]  # (runs, tasks = 1)
     with warnings.catch_warnings():
         # rliable 1.2 hands arch the random_state that arch 7 deprecates (it still makes the intervals repeatable),
         # and the percentiles of resamples with unsolved runs compute inf - inf: both handled here, so quiet.

@@ -77,8 +77,12 @@ def config_mismatches(recorded: dict, want: dict) -> list[str]:
     Fields added since the run are not compared (it could not record them), so a new config field breaks no
     record; a field removed since must have held the value today's code behaves as (:data:`REMOVED_FIELDS`).
     """
-    return [f"{name} was {value!r}, expected {want.get(name, REMOVED_FIELDS.get(name))!r}"
-            for name, value in recorded.items() if value != (want[name] if name in want else REMOVED_FIELDS[name])]
+    mismatches = []
+    for name, value in recorded.items():
+        expected = want[name] if name in want else REMOVED_FIELDS[name]
+        if value != expected:
+            mismatches.append(f"{name} was {value!r}, expected {expected!r}")
+    return mismatches
 
 
 def test_every_report_row_ran_the_config_it_names():
