@@ -15,12 +15,17 @@ full batch), and puts back what the project fixed:
 Its variants are the report's two readings of its schedule and noise (its
 text: every 5 steps, sigma 0.1; its table: every 4 steps, sigma 0.01).
 The quirks live here, not in agent.py. ``--dynamics unity`` runs it on the
-Unity prefab's undamped arm (``reacher_env.DYNAMICS``). Each run lands in
-results.json under ``reproduce/<variant>/seed<N>`` (``<variant>_unity`` on
-the Unity arm) the moment it ends (a stop by Ctrl-C or
-SIGTERM records the run so far, flagged ``stopped``).
+Unity prefab's undamped arm (``reacher_env.DYNAMICS``). Probes of what else
+differs from the original change one thing each: ``--hand-obs segment`` gives
+the hand's columns as the original did (its local position in the lower
+segment, always (0, 1, 0), so they carry nothing), and ``--goal-size`` and
+``--goal-speed`` change the touch radius and the goal's motion. Each run lands
+in results.json under ``reproduce/<variant><suffix>/seed<N>`` (see
+:func:`run_key`) the moment it ends (a stop by Ctrl-C or SIGTERM records the
+run so far, flagged ``stopped``).
 
     python benchmarks/reproduce_report.py --variant text --seeds 0 1 --episodes 300 [--threads 1] [--dynamics unity]
+        [--hand-obs segment] [--goal-size 5] [--goal-speed 1]
 """
 
 from __future__ import annotations
@@ -83,6 +88,45 @@ class TimeLimitIsTerminal(gym.Wrapper):
         return obs, reward, terminated or truncated, False, info
 
 
+class HandInSegmentFrame(gym.ObservationWrapper):
+    """The original's hand columns: the hand's local position in the lower segment, always (0, 1, 0).
+
+    Unity's hand is a child of the lower segment, so its ``localPosition`` never changes and the original's
+    agent never saw where its hand was, except through the segments' positions and rotations. Ours gives the
+    hand's position relative to the shoulder; this wrapper writes the original's constant over it.
+    """
+
+    HAND = np.array([0.0, 1.0, 0.0], np.float32)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        observation = observation.copy()
+        observation[..., reacher_env.OBS["hand_pos"]] = self.HAND
+        return observation
+
+
+def run_key(variant: str, seed: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
+            goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> str:
+    """The results.json key of one run: each setting that differs from the env's default adds a suffix.
+
+    >>> run_key("text", 0), run_key("text", 1, dynamics="unity"), run_key("table", 2, goal_size=10.0)
+    ('reproduce/text/seed0', 'reproduce/text_unity/seed1', 'reproduce/table_goal_size10/seed2')
+    """
+    suffix = "" if dynamics == reacher_env.DEFAULT_DYNAMICS else f"_{dynamics}"
+    suffix += "" if hand_obs == "shoulder" else f"_hand_{hand_obs}"
+    suffix += "" if goal_size == reacher_env.GOAL_SIZE else f"_goal_size{goal_size:g}"
+    suffix += "" if goal_speed == reacher_env.GOAL_SPEED else f"_goal_speed{goal_speed:g}"
+    return f"reproduce/{variant}{suffix}/seed{seed}"
+
+
+def template_env(dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
+                 goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> gym.Env:
+    """The arm as the template saw it: the time limit terminal, and the probes' changes (see :func:`run_key`)."""
+    if hand_obs not in ("shoulder", "segment"):
+        raise ValueError(f"hand_obs must be 'shoulder' (ours) or 'segment' (the original's), got {hand_obs!r}")
+    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics, goal_size=goal_size, goal_speed=goal_speed)
+    return TimeLimitIsTerminal(HandInSegmentFrame(env) if hand_obs == "segment" else env)
+
+
 def template_agent(variant: str, seed: int) -> A.Agent:
     """The report's agent: the ``report`` preset with ``variant``'s fields, and the template's quirks."""
     cfg = A.DDPGConfig.report(seed=seed, **VARIANTS[variant])
@@ -102,25 +146,35 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--dynamics", choices=sorted(reacher_env.DYNAMICS), default="damped")
+    parser.add_argument("--hand-obs", choices=("shoulder", "segment"), default="shoulder",
+                        help="the hand's columns: ours (relative to the shoulder) or the original's (constant)")
+    parser.add_argument("--goal-size", type=float, default=reacher_env.GOAL_SIZE, help="the goal's diameter")
+    parser.add_argument("--goal-speed", type=float, default=reacher_env.GOAL_SPEED,
+                        help="the goal's most degrees a tick")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
     if args.episodes < 1 or args.threads < 1:
         parser.error("--episodes and --threads must be >= 1")
+    probe = dict(dynamics=args.dynamics, hand_obs=args.hand_obs, goal_size=args.goal_size,
+                 goal_speed=args.goal_speed)
+    try:
+        template_env(**probe).close()  # bad settings fail here, before any seed runs
+    except ValueError as e:
+        parser.error(str(e))
     torch.set_num_threads(args.threads)
     signal.signal(signal.SIGTERM, signal.default_int_handler)  # a kill records the run so far, as Ctrl-C does
     for seed in args.seeds:
         agent = template_agent(args.variant, seed)
-        env = TimeLimitIsTerminal(gym.make(reacher_env.ENV_ID, dynamics=args.dynamics))
+        env = template_env(**probe)
         result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=False)
         trailing = A.trailing_means(result.scores)
-        entry = {"seed": seed, "arms": 1, "budget": args.episodes, "variant": args.variant,
-                 "dynamics": args.dynamics, **result.to_entry(),
+        entry = {"seed": seed, "arms": 1, "budget": args.episodes, "variant": args.variant, **probe,
+                 **result.to_entry(),
                  "config": dataclasses.asdict(agent.config), "quirks": ["uniform OU increments", "fan-out init",
                                                                         "time limit terminal"],
                  "mean_at": {str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n},
                  **results.provenance(" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]))}
-        suffix = "" if args.dynamics == "damped" else f"_{args.dynamics}"
-        key = f"reproduce/{args.variant}{suffix}/seed{seed}"
+        key = run_key(args.variant, seed, **probe)
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} (ran {len(result.scores)} episodes, "
               f"{entry['wall_minutes']} min), trailing means {entry['mean_at']}", flush=True)

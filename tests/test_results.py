@@ -203,3 +203,31 @@ def test_the_report_reproduction_puts_the_templates_quirks_back():
     env.reset(seed=0)
     ends = [env.step(np.zeros(4, np.float32))[2:4] for _ in range(3)]
     assert ends == [(False, False), (False, False), (True, False)]  # the cut reported as a termination
+
+
+def test_the_reproductions_probes_change_one_thing_each_and_name_it_in_the_key():
+    """reproduce_report's probes: the original's constant hand columns, another touch radius or goal motion."""
+    import numpy as np
+    import reproduce_report as rr
+
+    import reacher_env
+
+    assert rr.run_key("text", 0) == "reproduce/text/seed0"
+    assert rr.run_key("text", 1, dynamics="unity") == "reproduce/text_unity/seed1"
+    assert rr.run_key("table", 2, hand_obs="segment") == "reproduce/table_hand_segment/seed2"
+    assert rr.run_key("text", 0, goal_size=10.0, goal_speed=0.0) == "reproduce/text_goal_size10_goal_speed0/seed0"
+    hand, rest = reacher_env.OBS["hand_pos"], np.r_[0:29, 32:33]
+    ours, original = rr.template_env(), rr.template_env(hand_obs="segment")
+    a, b = ours.reset(seed=4)[0], original.reset(seed=4)[0]
+    action = np.full(4, 0.7, np.float32)
+    for _ in range(5):
+        np.testing.assert_array_equal(a[rest], b[rest])  # the same arm and goal: only the hand's columns differ
+        assert b[hand].tolist() == [0.0, 1.0, 0.0] and np.linalg.norm(a[hand]) > 1
+        a, b = ours.step(action)[0], original.step(action)[0]
+    still = rr.template_env(goal_size=10.0, goal_speed=0.0)
+    first = still.reset(seed=4)[0]
+    assert still.unwrapped.task.goal_size == 10.0 and first[32] == 0.0
+    goal = reacher_env.OBS["goal_pos"]
+    np.testing.assert_array_equal(still.step(action)[0][goal], first[goal])  # a goal that does not move
+    with pytest.raises(ValueError, match="hand_obs must be"):
+        rr.template_env(hand_obs="elbow")
