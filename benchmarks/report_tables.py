@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from reproduce_report import VARIANTS
 from sweep import (
     _fmt,
     aggregates,
@@ -69,6 +70,8 @@ class Row:
     """... and the fields set over it: a run's config is ``DDPGConfig.for_arms(arms, preset, seed=..., **fields)``."""
     dynamics: str = "damped"
     """The env's ``dynamics`` (``reacher_env.DYNAMICS``) its runs trained on."""
+    probe: dict[str, Any] = field(default_factory=dict)
+    """The settings of ``reproduce_report``'s probes its runs changed (``hand_obs``, ``goal_size``, ``goal_speed``)."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
@@ -164,11 +167,13 @@ REPORT_PRESET_PROBES = [
 ]
 # The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
 TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
-                    [f"reproduce/text/seed{seed}" for seed in (0, 1, 2)], preset="report",
-                    fields=dict(learn_every=5, ou_sigma=0.1))
-REPRODUCE = [TEMPLATE_TEXT,
-             dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
-                                 keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1, 2)], dynamics="unity")]
+                    [f"reproduce/text/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["text"])
+TEMPLATE_UNITY = dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
+                                     keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1, 2)], dynamics="unity")
+TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps, sigma 0.01)",
+                     [f"reproduce/table/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["table"])
+REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
+"""The template's runs to 300 episodes: section 5's table."""
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM,
@@ -374,8 +379,10 @@ def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
     lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
-    names = {TEMPLATE_TEXT.name: "the template (text's schedule and noise), damped arm",
-             REPRODUCE[1].name: "the same, Unity's dynamics", REPORT_PRESET.name: "`report` preset (bugs fixed)"}
+    names = {TEMPLATE_TEXT.name: "the template, text's reading (every 5 steps, sigma 0.1)",
+             TEMPLATE_UNITY.name: "the same, Unity's dynamics",
+             TEMPLATE_TABLE.name: "the template, table's reading (every 4 steps, sigma 0.01)",
+             REPORT_PRESET.name: "`report` preset (text's reading, bugs fixed)"}
     for row in [*REPRODUCE, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
         means = [", ".join(f"{trailing_means(e['scores'])[a - 1]:.2f}" for e in runs) for a in at]

@@ -85,6 +85,10 @@ def config_mismatches(recorded: dict, want: dict) -> list[str]:
     return mismatches
 
 
+ENV_DEFAULTS = {"hand_obs": "shoulder", "goal_size": reacher_env.GOAL_SIZE, "goal_speed": reacher_env.GOAL_SPEED}
+"""The env settings reproduce_report's probes change, as a run that changed none trained with."""
+
+
 def test_every_report_row_ran_the_config_it_names():
     """Each run a report row quotes trained with the config the row names, field by field as the run recorded it.
 
@@ -100,6 +104,7 @@ def test_every_report_row_ran_the_config_it_names():
             assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
             assert e.get("arms", row.arms) == row.arms, e["key"]
             assert e.get("dynamics", "damped") == row.dynamics, e["key"]  # runs before the option had today's
+            assert {k: e.get(k, v) for k, v in ENV_DEFAULTS.items()} == {**ENV_DEFAULTS, **row.probe}, e["key"]
             assert e.get("critic", "paper") == "paper" and not e.get("layer_norm", False), e["key"]
             assert e.get("final_init", 3e-3) == 3e-3, e["key"]
     for row in (rt.EVAL_1ARM, rt.EVAL_20ARM, rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's: today's defaults
