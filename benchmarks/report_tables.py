@@ -174,6 +174,10 @@ TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps,
                      [f"reproduce/table/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["table"])
 REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
 """The template's runs to 300 episodes: section 5's table."""
+# A probe of the observation: the text's reading with the hand's columns as the original gave them (constant).
+TEMPLATE_HAND = dataclasses.replace(TEMPLATE_TEXT, name="the same, the original's hand columns, always (0, 1, 0)",
+                                    keys=[f"reproduce/text_hand_segment/seed{seed}" for seed in (0, 1, 2)],
+                                    probe=dict(hand_obs="segment"))
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM,
@@ -628,33 +632,48 @@ def compare_text(data: dict) -> str:
             f"{_fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
+def _at(runs: list[dict], episode: int) -> str:
+    """Each run's trailing-100 mean at ``episode``, by seed."""
+    return ", ".join(f"{trailing_means(e['scores'])[episode - 1]:.2f}" for e in sorted(runs, key=lambda e: e["seed"]))
+
+
+def _best(runs: list[dict], episode: int) -> float:
+    """The highest trailing-100 mean at ``episode`` among ``runs``."""
+    return max(trailing_means(e["scores"])[episode - 1] for e in runs)
+
+
 def reproduce_text(data: dict) -> str:
-    """Section 5's conclusion on the original report: its DDPG on both dynamics, against its printed curve."""
-    damped, unity = (_runs(data, row) for row in REPRODUCE)
-    solved = {name: sum(e["solved_episode"] is not None for e in runs)
-              for name, runs in (("damped", damped), ("unity", unity))}
+    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics, and the probes."""
+    text, unity, table = (_runs(data, row) for row in REPRODUCE)
+    template = text + unity + table
+    solved = sum(e["solved_episode"] is not None for e in template)
+    best = _best(template, 200)
+    verdict = "Not on this arm" if not solved else f"In {solved} of {len(template)} runs"
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    verdict = ("Not on this arm, with either dynamics" if not any(solved.values())
-               else f"On the damped arm in {solved['damped']} of {len(damped)} runs, on Unity's dynamics in "
-                    f"{solved['unity']} of {len(unity)}")
     touch = f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes"
     facts = (f"random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures (at most "
              f"{max(PUBLIC_RANDOM):.2f}; damped: {d['random gaussian']['mean']:.2f}), and the best controller "
              f"{u['controller']['mean']:.2f} (damped: {d['controller']['mean']:.2f})")
     fixed = load_entries(data, REPORT_PRESET.keys)
-    if solved["unity"] <= solved["damped"]:
-        closing = (f"The damping is not what differs: on Unity's dynamics the runs learnt no more. Nor is the "
-                   f"noise alone: the template's holds the hand above the goal's circle (touching it in {touch}), "
-                   f"yet the `report` preset, with Gaussian noise and the bugs fixed, solved "
-                   f"{sum(e['solved_episode'] is not None for e in fixed)} of {len(fixed)} too. Unity's dynamics "
-                   f"match the published facts no better: {facts}. The default stays damped.")
-    else:
-        closing = (f"The template's noise holds the hand above the goal's circle (touching it in {touch}); on Unity's "
-                   f"dynamics {facts}.")
-    best = max(trailing_means(e["scores"])[199] for e in damped + unity)
-    return (f"**Does the original report reproduce?** {verdict}: the template's DDPG reached a trailing mean of at "
-            f"most {best:.2f} at episode 200 in {len(damped + unity)} runs, against the original's "
-            f"{ORIGINAL_CURVE[200]:.2f}. {closing}")
+    n_fixed = sum(e["solved_episode"] is not None for e in fixed)
+    lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
+             f"(two readings of its schedule and noise, two dynamics) the trailing mean at episode 200 was at most "
+             f"{best:.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}.",
+             f"The table's reading, a tenth of the noise, reached {_at(table, 200)} there "
+             f"({sum(e['solved_episode'] is not None for e in table)} of {len(table)} solved): the noise's "
+             f"{'size is not what differs' if _best(table, 200) < ORIGINAL_CURVE[200] / 2 else 'size matters'}.",
+             f"Nor is the damping: on Unity's dynamics the text's reading learnt "
+             f"{'no more' if _best(unity, 200) <= _best(text, 200) else 'more, but not enough'} ({_at(unity, 200)})."
+             f" Nor the template's bugs: its noise holds the hand above the goal's circle "
+             f"(touching it in {touch}), yet the `report` preset, with them fixed, solved {n_fixed} of {len(fixed)}."]
+    hand = load_entries(data, [k for k in TEMPLATE_HAND.keys if _has(data, k)])
+    if hand:
+        n = min(e["episodes_run"] for e in hand)
+        ours = [e for e in text if e["seed"] in {h["seed"] for h in hand}]
+        lines.append(f"With the original's hand columns (constant), the text's reading's trailing mean at episode {n} "
+                     f"was {_at(hand, n)} against {_at(ours, n)} with ours (seeds {_seeds_text(hand)}).")
+    lines.append(f"Unity's dynamics match the published facts no better: {facts}. The default stays damped.")
+    return " ".join(lines)
 
 
 SPEED_KEY = "speed/learner_phases_1thread"
