@@ -383,10 +383,10 @@ def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
     lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
-    names = {TEMPLATE_TEXT.name: "the template, text's reading (every 5 steps, sigma 0.1)",
+    names = {TEMPLATE_TEXT.name: "template, text's reading (every 5 steps, sigma 0.1)",
              TEMPLATE_UNITY.name: "the same, Unity's dynamics",
-             TEMPLATE_TABLE.name: "the template, table's reading (every 4 steps, sigma 0.01)",
-             REPORT_PRESET.name: "`report` preset (text's reading, bugs fixed)"}
+             TEMPLATE_TABLE.name: "template, table's reading (every 4 steps, sigma 0.01)",
+             REPORT_PRESET.name: "`report` preset (bugs fixed)"}
     for row in [*REPRODUCE, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
         means = [", ".join(f"{trailing_means(e['scores'])[a - 1]:.2f}" for e in runs) for a in at]
@@ -642,6 +642,11 @@ def _best(runs: list[dict], episode: int) -> float:
     return max(trailing_means(e["scores"])[episode - 1] for e in runs)
 
 
+def _no_more(runs: list[dict], than: list[dict]) -> str:
+    """Whether ``runs`` reached a higher trailing mean at episode 200 than ``than`` did."""
+    return "no more" if _best(runs, 200) <= _best(than, 200) else "more, yet far short of the original"
+
+
 def reproduce_text(data: dict) -> str:
     """Section 5's conclusion on the original report: its DDPG on both readings and dynamics, and the probes."""
     text, unity, table = (_runs(data, row) for row in REPRODUCE)
@@ -657,15 +662,13 @@ def reproduce_text(data: dict) -> str:
     fixed = load_entries(data, REPORT_PRESET.keys)
     n_fixed = sum(e["solved_episode"] is not None for e in fixed)
     lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
-             f"(two readings of its schedule and noise, two dynamics) the trailing mean at episode 200 was at most "
+             f"(two readings, two dynamics) the trailing mean at episode 200 was at most "
              f"{best:.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}.",
-             f"The table's reading, a tenth of the noise, reached {_at(table, 200)} there "
-             f"({sum(e['solved_episode'] is not None for e in table)} of {len(table)} solved): the noise's "
-             f"{'size is not what differs' if _best(table, 200) < ORIGINAL_CURVE[200] / 2 else 'size matters'}.",
-             f"Nor is the damping: on Unity's dynamics the text's reading learnt "
-             f"{'no more' if _best(unity, 200) <= _best(text, 200) else 'more, but not enough'} ({_at(unity, 200)})."
-             f" Nor the template's bugs: its noise holds the hand above the goal's circle "
-             f"(touching it in {touch}), yet the `report` preset, with them fixed, solved {n_fixed} of {len(fixed)}."]
+             f"The table's reading (a tenth of the noise) learnt "
+             f"{_no_more(table, text)} ({sum(e['solved_episode'] is not None for e in table)} of {len(table)} "
+             f"solved). Nor is the damping: on Unity's dynamics the text's reading learnt "
+             f"{_no_more(unity, text)}. Nor the template's bugs: its noise holds the hand above the goal's circle "
+             f"(touching it in {touch}), yet the `report` preset, bugs fixed, solved {n_fixed} of {len(fixed)}."]
     hand = load_entries(data, [k for k in TEMPLATE_HAND.keys if _has(data, k)])
     if hand:
         n = min(e["episodes_run"] for e in hand)
