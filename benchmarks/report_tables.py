@@ -174,10 +174,6 @@ TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps,
                      [f"reproduce/table/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["table"])
 REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
 """The template's runs to 300 episodes: section 5's table."""
-# A probe of the observation: the text's reading with the hand's columns as the original gave them (constant).
-TEMPLATE_HAND = dataclasses.replace(TEMPLATE_TEXT, name="the same, the original's hand columns, always (0, 1, 0)",
-                                    keys=[f"reproduce/text_hand_segment/seed{seed}" for seed in (0, 1, 2)],
-                                    probe=dict(hand_obs="segment"))
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM,
@@ -632,11 +628,6 @@ def compare_text(data: dict) -> str:
             f"{_fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
-def _at(runs: list[dict], episode: int) -> str:
-    """Each run's trailing-100 mean at ``episode``, by seed."""
-    return ", ".join(f"{trailing_means(e['scores'])[episode - 1]:.2f}" for e in sorted(runs, key=lambda e: e["seed"]))
-
-
 def _best(runs: list[dict], episode: int) -> float:
     """The highest trailing-100 mean at ``episode`` among ``runs``."""
     return max(trailing_means(e["scores"])[episode - 1] for e in runs)
@@ -648,7 +639,7 @@ def _no_more(runs: list[dict], than: list[dict]) -> str:
 
 
 def reproduce_text(data: dict) -> str:
-    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics, and the probes."""
+    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics."""
     text, unity, table = (_runs(data, row) for row in REPRODUCE)
     template = text + unity + table
     solved = sum(e["solved_episode"] is not None for e in template)
@@ -669,12 +660,6 @@ def reproduce_text(data: dict) -> str:
              f"solved). Nor is the damping: on Unity's dynamics the text's reading learnt "
              f"{_no_more(unity, text)}. Nor the template's bugs: its noise holds the hand above the goal's circle "
              f"(touching it in {touch}), yet the `report` preset, bugs fixed, solved {n_fixed} of {len(fixed)}."]
-    hand = load_entries(data, [k for k in TEMPLATE_HAND.keys if _has(data, k)])
-    if hand:
-        n = min(e["episodes_run"] for e in hand)
-        ours = [e for e in text if e["seed"] in {h["seed"] for h in hand}]
-        lines.append(f"With the original's hand columns (constant), the text's reading's trailing mean at episode {n} "
-                     f"was {_at(hand, n)} against {_at(ours, n)} with ours (seeds {_seeds_text(hand)}).")
     lines.append(f"Unity's dynamics match the published facts no better: {facts}. The default stays damped.")
     return " ".join(lines)
 

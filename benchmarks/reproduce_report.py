@@ -51,6 +51,8 @@ VARIANTS: dict[str, dict] = {
     "table": dict(learn_every=4, ou_sigma=0.01),
 }
 """The report's schedule and noise: as its text gives them, and as its table does."""
+HAND_OBS = ("shoulder", "segment")
+"""The hand's observation columns: ours (relative to the shoulder), or the original's (constant, see below)."""
 
 
 class UniformOUNoise(A.OUNoise):
@@ -121,7 +123,7 @@ def run_key(variant: str, seed: int, dynamics: str = reacher_env.DEFAULT_DYNAMIC
 def template_env(dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
                  goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> gym.Env:
     """The arm as the template saw it: the time limit terminal, and the probes' changes (see :func:`run_key`)."""
-    if hand_obs not in ("shoulder", "segment"):
+    if hand_obs not in HAND_OBS:
         raise ValueError(f"hand_obs must be 'shoulder' (ours) or 'segment' (the original's), got {hand_obs!r}")
     env = gym.make(reacher_env.ENV_ID, dynamics=dynamics, goal_size=goal_size, goal_speed=goal_speed)
     return TimeLimitIsTerminal(HandInSegmentFrame(env) if hand_obs == "segment" else env)
@@ -146,7 +148,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--dynamics", choices=sorted(reacher_env.DYNAMICS), default="damped")
-    parser.add_argument("--hand-obs", choices=("shoulder", "segment"), default="shoulder",
+    parser.add_argument("--hand-obs", choices=HAND_OBS, default="shoulder",
                         help="the hand's columns: ours (relative to the shoulder) or the original's (constant)")
     parser.add_argument("--goal-size", type=float, default=reacher_env.GOAL_SIZE, help="the goal's diameter")
     parser.add_argument("--goal-speed", type=float, default=reacher_env.GOAL_SPEED,

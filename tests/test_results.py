@@ -216,7 +216,8 @@ def test_the_reproductions_probes_change_one_thing_each_and_name_it_in_the_key()
     assert rr.run_key("text", 1, dynamics="unity") == "reproduce/text_unity/seed1"
     assert rr.run_key("table", 2, hand_obs="segment") == "reproduce/table_hand_segment/seed2"
     assert rr.run_key("text", 0, goal_size=10.0, goal_speed=0.0) == "reproduce/text_goal_size10_goal_speed0/seed0"
-    hand, rest = reacher_env.OBS["hand_pos"], np.r_[0:29, 32:33]
+    hand = reacher_env.OBS["hand_pos"]
+    rest = np.r_[0:hand.start, hand.stop:reacher_env.OBS_SIZE]
     ours, original = rr.template_env(), rr.template_env(hand_obs="segment")
     a, b = ours.reset(seed=4)[0], original.reset(seed=4)[0]
     action = np.full(4, 0.7, np.float32)
@@ -226,7 +227,7 @@ def test_the_reproductions_probes_change_one_thing_each_and_name_it_in_the_key()
         a, b = ours.step(action)[0], original.step(action)[0]
     still = rr.template_env(goal_size=10.0, goal_speed=0.0)
     first = still.reset(seed=4)[0]
-    assert still.unwrapped.task.goal_size == 10.0 and first[32] == 0.0
+    assert still.unwrapped.task.goal_size == 10.0 and first[reacher_env.OBS["goal_speed"]] == 0.0
     goal = reacher_env.OBS["goal_pos"]
     np.testing.assert_array_equal(still.step(action)[0][goal], first[goal])  # a goal that does not move
     with pytest.raises(ValueError, match="hand_obs must be"):
