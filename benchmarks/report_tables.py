@@ -386,7 +386,7 @@ def reproduce_summary_table(data: dict) -> str:
     for row in [*REPRODUCE, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
         means = [", ".join(f"{trailing_means(e['scores'])[a - 1]:.2f}" for e in runs) for a in at]
-        solved = sum(e["solved_episode"] is not None for e in runs)
+        solved = _solved(runs)
         lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
     original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
     return "\n".join([*lines, f"| the original report, Unity arm | one run | {original} | at 264 |"])
@@ -628,6 +628,11 @@ def compare_text(data: dict) -> str:
             f"{_fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
+def _solved(runs: list[dict]) -> int:
+    """How many of ``runs`` solved."""
+    return sum(e["solved_episode"] is not None for e in runs)
+
+
 def _best(runs: list[dict], episode: int) -> float:
     """The highest trailing-100 mean at ``episode`` among ``runs``."""
     return max(trailing_means(e["scores"])[episode - 1] for e in runs)
@@ -642,7 +647,7 @@ def reproduce_text(data: dict) -> str:
     """Section 5's conclusion on the original report: its DDPG on both readings and dynamics."""
     text, unity, table = (_runs(data, row) for row in REPRODUCE)
     template = text + unity + table
-    solved = sum(e["solved_episode"] is not None for e in template)
+    solved = _solved(template)
     best = _best(template, 200)
     verdict = "Not on this arm" if not solved else f"In {solved} of {len(template)} runs"
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
@@ -651,16 +656,15 @@ def reproduce_text(data: dict) -> str:
              f"{max(PUBLIC_RANDOM):.2f}; damped: {d['random gaussian']['mean']:.2f}), and the best controller "
              f"{u['controller']['mean']:.2f} (damped: {d['controller']['mean']:.2f})")
     fixed = load_entries(data, REPORT_PRESET.keys)
-    n_fixed = sum(e["solved_episode"] is not None for e in fixed)
     lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
              f"(two readings, two dynamics) the trailing mean at episode 200 was at most "
              f"{best:.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}.",
              f"The table's reading (a tenth of the noise) learnt "
-             f"{_no_more(table, text)} ({sum(e['solved_episode'] is not None for e in table)} of {len(table)} "
+             f"{_no_more(table, text)} ({_solved(table)} of {len(table)} "
              f"solved). Nor is the damping: on Unity's dynamics the text's reading learnt "
              f"{_no_more(unity, text)}. Nor the template's bugs: its noise holds the hand above the goal's circle "
-             f"(touching it in {touch}), yet the `report` preset, bugs fixed, solved {n_fixed} of {len(fixed)}."]
-    lines.append(f"Unity's dynamics match the published facts no better: {facts}. The default stays damped.")
+             f"(touching it in {touch}), yet the `report` preset, bugs fixed, solved {_solved(fixed)} of {len(fixed)}.",
+             f"Unity's dynamics match the published facts no better: {facts}. The default stays damped."]
     return " ".join(lines)
 
 
