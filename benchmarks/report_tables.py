@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from reproduce_report import VARIANTS
+from reproduce_report import VARIANTS, run_key
 from sweep import (
     _fmt,
     aggregates,
@@ -41,6 +41,7 @@ from sweep import (
 )
 
 import agent
+import reacher_env
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
@@ -166,18 +167,33 @@ REPORT_PRESET_PROBES = [
     Row("the `ddpg` preset (all four)", of_seeds(ABLATIONS[-1].keys, [0, 1]), preset="ddpg"),
 ]
 # The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
+TEMPLATE_SEEDS = (0, 1, 2)
 TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
-                    [f"reproduce/text/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["text"])
-TEMPLATE_UNITY = dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics",
-                                     keys=[f"reproduce/text_unity/seed{seed}" for seed in (0, 1, 2)], dynamics="unity")
+                    [run_key("text", seed) for seed in TEMPLATE_SEEDS], preset="report", fields=VARIANTS["text"])
+TEMPLATE_UNITY = dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics", dynamics="unity",
+                                     keys=[run_key("text", seed, dynamics="unity") for seed in TEMPLATE_SEEDS])
 TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps, sigma 0.01)",
-                     [f"reproduce/table/seed{seed}" for seed in (0, 1, 2)], preset="report", fields=VARIANTS["table"])
+                     [run_key("table", seed) for seed in TEMPLATE_SEEDS], preset="report", fields=VARIANTS["table"])
 REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
 """The template's runs to 300 episodes: section 5's table."""
+PROBE_EPISODES = 100
+"""How long each probe of the template ran: its first ``PROBE_EPISODES`` episodes pair with the text's reading's."""
+
+
+def _template_probe(name: str, **probe: Any) -> Row:
+    """The text's reading with one env setting changed (``reproduce_report``'s probes), on the same seeds."""
+    return dataclasses.replace(TEMPLATE_TEXT, name=name, keys=[run_key("text", s, **probe) for s in TEMPLATE_SEEDS],
+                               probe=probe)
+
+
+HAND_PROBE = _template_probe("the original's hand columns, always (0, 1, 0)", hand_obs="segment")
+GOAL_PROBE = _template_probe("twice the goal's diameter (10)", goal_size=10.0)
+TEMPLATE_PROBES = [HAND_PROBE, GOAL_PROBE]
+"""Why the template stalls: each probe changes one thing of the task (issue 25's candidates)."""
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
-ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, DEFAULT_1ARM, SCHEDULE_20ARM, PREVIOUS_1ARM, ONE_CRITIC_1ARM,
-                   *ABLATIONS, FINAL_20ARM,
+ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, *TEMPLATE_PROBES, DEFAULT_1ARM, SCHEDULE_20ARM,
+                   PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""
 
@@ -379,9 +395,9 @@ def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
     lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
-    names = {TEMPLATE_TEXT.name: "template, text's reading (every 5 steps, sigma 0.1)",
+    names = {TEMPLATE_TEXT.name: "text's reading (every 5 steps, sigma 0.1)",
              TEMPLATE_UNITY.name: "the same, Unity's dynamics",
-             TEMPLATE_TABLE.name: "template, table's reading (every 4 steps, sigma 0.01)",
+             TEMPLATE_TABLE.name: "table's reading (every 4 steps, sigma 0.01)",
              REPORT_PRESET.name: "`report` preset (bugs fixed)"}
     for row in [*REPRODUCE, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
@@ -390,6 +406,27 @@ def reproduce_summary_table(data: dict) -> str:
         lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
     original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
     return "\n".join([*lines, f"| the original report, Unity arm | one run | {original} | at 264 |"])
+
+
+def _probe_stats(runs: list[dict]) -> dict[str, list[float]]:
+    """Each run's mean score over the probes' episodes, over their first 10 and over their last 10 (by seed)."""
+    scores = [np.asarray(e["scores"][:PROBE_EPISODES]) for e in sorted(runs, key=lambda e: e["seed"])]
+    if any(len(s) < PROBE_EPISODES for s in scores):
+        raise ValueError(f"a probe's run has fewer than {PROBE_EPISODES} episodes: {[len(s) for s in scores]}")
+    return {"mean": [s.mean() for s in scores], "first10": [s[:10].mean() for s in scores],
+            "last10": [s[-10:].mean() for s in scores]}
+
+
+def template_probe_table(data: dict) -> str:
+    """Appendix B: each probe of the template beside the text's reading, over the same seeds' first episodes."""
+    n = PROBE_EPISODES
+    lines = [f"| run | seeds | mean of episodes 1-{n} | of episodes 1-10 | of episodes {n - 9}-{n} |",
+             "|---|---|---|---|---|"]
+    for row in [TEMPLATE_TEXT, *TEMPLATE_PROBES]:
+        runs, stats = _runs(data, row), _probe_stats(_runs(data, row))
+        cells = [", ".join(f"{v:.2f}" for v in stats[name]) for name in ("mean", "first10", "last10")]
+        lines.append(f"| {row.name} | {_seeds_text(runs)} | {' | '.join(cells)} |")
+    return "\n".join(lines)
 
 
 def tables(data: dict) -> dict[str, str]:
@@ -421,6 +458,7 @@ def tables(data: dict) -> dict[str, str]:
         "dynamics": dynamics_table(data),
         "reproduce": reproduce_table(data),
         "reproduce_summary": reproduce_summary_table(data),
+        "template_probes": template_probe_table(data),
     }
 
 
@@ -639,31 +677,57 @@ def _best(runs: list[dict], episode: int) -> float:
 
 
 def _no_more(runs: list[dict], than: list[dict]) -> str:
-    """Whether ``runs`` reached a higher trailing mean at episode 200 than ``than`` did."""
-    return "no more" if _best(runs, 200) <= _best(than, 200) else "more, yet far short of the original"
+    """Whether ``runs`` reached a higher trailing mean at episode 200 than ``than`` did: "more" or "no more"."""
+    return "no more" if _best(runs, 200) <= _best(than, 200) else "more"
+
+
+def _span(values: list[float]) -> str:
+    return f"{min(values):.2f} to {max(values):.2f}"
+
+
+def probe_sentence(data: dict) -> str:
+    """Section 5's sentences on the template's probes: each one's mean over the first episodes, beside the text's."""
+    base = _runs(data, TEMPLATE_TEXT)  # the probes' seeds are its seeds (TEMPLATE_SEEDS), so their means pair
+    plain, hand, goal = (_probe_stats(_runs(data, row)) for row in (TEMPLATE_TEXT, HAND_PROBE, GOAL_PROBE))
+    original = ORIGINAL_CURVE[PROBE_EPISODES]
+    lead = "Nor does the observation layout" if max(hand["mean"]) < original else "The observation layout matters"
+    sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
+
+    def touch(goal_size: float) -> float:  # the centres' distance under which the hand touches the goal
+        return goal_size * reacher_env.UNIT_SPHERE_RADIUS + reacher_env.HAND_RADIUS
+
+    return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): with the original's "
+            f"hand columns it scored {_span(hand['mean'])}, against {_span(plain['mean'])} as it is (the original: "
+            f"{original:.2f}). The touch radius is the original's ({touch(reacher_env.GOAL_SIZE):g}); at "
+            f"{touch(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first ten episodes on "
+            f"({_span(goal['first10'])}, against {_span(plain['first10'])}): {_span(goal['mean'])} over the "
+            f"{PROBE_EPISODES}.")
 
 
 def reproduce_text(data: dict) -> str:
-    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics."""
+    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics, and the probes."""
     text, unity, table = (_runs(data, row) for row in REPRODUCE)
     template = text + unity + table
     solved = _solved(template)
-    best = _best(template, 200)
     verdict = "Not on this arm" if not solved else f"In {solved} of {len(template)} runs"
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
     touch = f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes"
-    facts = (f"random play scores {u['random gaussian']['mean']:.2f} on them, above all ten public figures (at most "
-             f"{max(PUBLIC_RANDOM):.2f}; damped: {d['random gaussian']['mean']:.2f}), and the best controller "
-             f"{u['controller']['mean']:.2f} (damped: {d['controller']['mean']:.2f})")
+    facts = (f"random play {u['random gaussian']['mean']:.2f}, above all ten public figures (at most "
+             f"{max(PUBLIC_RANDOM):.2f}; damped {d['random gaussian']['mean']:.2f}), the best controller "
+             f"{u['controller']['mean']:.2f} (damped {d['controller']['mean']:.2f})")
     fixed = load_entries(data, REPORT_PRESET.keys)
+    table_more, unity_more = _no_more(table, text), _no_more(unity, text)
+    compared = (f"the table's reading (a tenth of the noise) and Unity's dynamics learnt {table_more}"
+                if table_more == unity_more else
+                f"the table's reading (a tenth of the noise) learnt {table_more} and Unity's dynamics {unity_more}")
     lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
              f"(two readings, two dynamics) the trailing mean at episode 200 was at most "
-             f"{best:.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}.",
-             f"The table's reading (a tenth of the noise) learnt "
-             f"{_no_more(table, text)} ({_solved(table)} of {len(table)} "
-             f"solved). Nor is the damping: on Unity's dynamics the text's reading learnt "
-             f"{_no_more(unity, text)}. Nor the template's bugs: its noise holds the hand above the goal's circle "
-             f"(touching it in {touch}), yet the `report` preset, bugs fixed, solved {_solved(fixed)} of {len(fixed)}.",
+             f"{_best(template, 200):.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}; {compared} than the "
+             "text's reading.",
+             f"The template's noise holds the hand above the goal's circle (touching it in {touch}), "
+             f"{'yet' if not _solved(fixed) else 'and'} the `report` preset, bugs fixed, solved "
+             f"{_solved(fixed)} of {len(fixed)}.",
+             probe_sentence(data),
              f"Unity's dynamics match the published facts no better: {facts}. The default stays damped."]
     return " ".join(lines)
 

@@ -129,6 +129,18 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
     assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
 
 
+def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_short_run():
+    import report_tables as rt
+
+    n = rt.PROBE_EPISODES
+    long = dict(run(1, None), scores=[0.0] * (n - 10) + [2.0] * 10 + [9.0] * 200)  # only its first n count
+    alternating = dict(run(0, None), scores=[0.0, 1.0] * (n // 2))
+    stats = rt._probe_stats([long, alternating])  # listed out of seed order
+    assert stats == {"mean": [0.5, 0.2], "first10": [0.5, 0.0], "last10": [0.5, 2.0]}
+    with pytest.raises(ValueError, match=f"fewer than {n}"):
+        rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
+
+
 def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration_did_not_run():
     import report_tables
 
