@@ -151,7 +151,7 @@ PROBES = [
     Row("twenty arms without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
         run_keys("tuning", 20, "_lr_critic1e-3", [0, 5]), arms=20, fields=dict(TD3_OFF, lr_critic=1e-3)),
 ]
-REPORT_PRESET = Row("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1]),
+REPORT_PRESET = Row("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1, 2]),
                     preset="report")
 # Why the report preset stalls: it differs from the `ddpg` preset in its schedule, raw observations, constant
 # noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
