@@ -178,6 +178,11 @@ _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
 
 
+def touch_distance(goal_size: float = GOAL_SIZE) -> float:
+    """The distance between the hand's and the goal's centres under which they touch, for a goal of ``goal_size``."""
+    return goal_size * UNIT_SPHERE_RADIUS + HAND_RADIUS
+
+
 def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = GRAVITY,
                goal_lift: bool = False, dynamics: Dynamics = DYNAMICS[DEFAULT_DYNAMICS]) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
@@ -747,7 +752,7 @@ def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float =
     cos, sin = np.cos(turn), np.sin(turn)
     gap2 = ((hand[..., 0] - (goal[:, 0] * cos - goal[:, 1] * sin)) ** 2
             + (hand[..., 1] - (goal[:, 0] * sin + goal[:, 1] * cos)) ** 2 + (hand[..., 2] - goal[:, 2]) ** 2)
-    touching = (gap2 < (goal_size * UNIT_SPHERE_RADIUS + HAND_RADIUS) ** 2).sum(axis=0)
+    touching = (gap2 < touch_distance(goal_size) ** 2).sum(axis=0)
     return REWARD_PER_TICK * touching
 
 

@@ -693,13 +693,11 @@ def probe_sentence(data: dict) -> str:
     lead = "Nor does the observation layout" if max(hand["mean"]) < original else "The observation layout matters"
     sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
 
-    def touch(goal_size: float) -> float:  # the centres' distance under which the hand touches the goal
-        return goal_size * reacher_env.UNIT_SPHERE_RADIUS + reacher_env.HAND_RADIUS
-
     return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): with the original's "
             f"hand columns it scored {_span(hand['mean'])}, against {_span(plain['mean'])} as it is (the original: "
-            f"{original:.2f}). The touch radius is the original's ({touch(reacher_env.GOAL_SIZE):g}); at "
-            f"{touch(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first ten episodes on "
+            f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
+            f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "
+            "ten episodes on "
             f"({_span(goal['first10'])}, against {_span(plain['first10'])}): {_span(goal['mean'])} over the "
             f"{PROBE_EPISODES}.")
 
