@@ -423,7 +423,8 @@ def template_probe_table(data: dict) -> str:
     lines = [f"| run | seeds | mean of episodes 1-{n} | of episodes 1-10 | of episodes {n - 9}-{n} |",
              "|---|---|---|---|---|"]
     for row in [TEMPLATE_TEXT, *TEMPLATE_PROBES]:
-        runs, stats = _runs(data, row), _probe_stats(_runs(data, row))
+        runs = _runs(data, row)
+        stats = _probe_stats(runs)
         cells = [", ".join(f"{v:.2f}" for v in stats[name]) for name in ("mean", "first10", "last10")]
         lines.append(f"| {row.name} | {_seeds_text(runs)} | {' | '.join(cells)} |")
     return "\n".join(lines)
@@ -688,18 +689,17 @@ def _span(values: list[float]) -> str:
 def probe_sentence(data: dict) -> str:
     """Section 5's sentences on the template's probes: each one's mean over the first episodes, beside the text's."""
     base = _runs(data, TEMPLATE_TEXT)  # the probes' seeds are its seeds (TEMPLATE_SEEDS), so their means pair
-    plain, hand, goal = (_probe_stats(_runs(data, row)) for row in (TEMPLATE_TEXT, HAND_PROBE, GOAL_PROBE))
+    plain = _probe_stats(base)
+    hand, goal = (_probe_stats(_runs(data, row)) for row in (HAND_PROBE, GOAL_PROBE))
     original = ORIGINAL_CURVE[PROBE_EPISODES]
     lead = "Nor does the observation layout" if max(hand["mean"]) < original else "The observation layout matters"
     sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
-
     return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): with the original's "
             f"hand columns it scored {_span(hand['mean'])}, against {_span(plain['mean'])} as it is (the original: "
             f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
             f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "
-            "ten episodes on "
-            f"({_span(goal['first10'])}, against {_span(plain['first10'])}): {_span(goal['mean'])} over the "
-            f"{PROBE_EPISODES}.")
+            f"ten episodes on ({_span(goal['first10'])}, against {_span(plain['first10'])}): "
+            f"{_span(goal['mean'])} over the {PROBE_EPISODES}.")
 
 
 def reproduce_text(data: dict) -> str:
