@@ -187,9 +187,12 @@ def _template_probe(name: str, **probe: Any) -> Row:
 
 
 HAND_PROBE = _template_probe("the original's hand columns, always (0, 1, 0)", hand_obs="segment")
+STILL_PROBE = _template_probe("a goal that stands still (speed 0)", goal_speed=0.0)
 GOAL_PROBE = _template_probe("twice the goal's diameter (10)", goal_size=10.0)
-TEMPLATE_PROBES = [HAND_PROBE, GOAL_PROBE]
+TEMPLATE_PROBES = [HAND_PROBE, STILL_PROBE, GOAL_PROBE]
 """Why the template stalls: each probe changes one thing of the task (issue 25's candidates)."""
+STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
+"""The still goal's seeds 0 and 1 ran on to 300 episodes (seed 1 rose late in its first 100): section 5's table."""
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, *TEMPLATE_PROBES, DEFAULT_1ARM, SCHEDULE_20ARM,
@@ -391,6 +394,12 @@ def reproduce_table(data: dict) -> str:
     return "\n".join([*lines, f"| the original report, on the Unity arm (one run) | {original} | solved at 264 |"])
 
 
+def _mean_at(entry: dict, episode: int) -> str:
+    """A run's trailing-100 mean at ``episode``, or "-" where it stopped before (solved, or a shorter run)."""
+    scores = entry["scores"]
+    return f"{trailing_means(scores)[episode - 1]:.2f}" if len(scores) >= episode else "-"
+
+
 def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
@@ -398,10 +407,11 @@ def reproduce_summary_table(data: dict) -> str:
     names = {TEMPLATE_TEXT.name: "text's reading (every 5 steps, sigma 0.1)",
              TEMPLATE_UNITY.name: "the same, Unity's dynamics",
              TEMPLATE_TABLE.name: "table's reading (every 4 steps, sigma 0.01)",
+             STILL_LONG.name: "text's reading, a still goal",
              REPORT_PRESET.name: "`report` preset (bugs fixed)"}
-    for row in [*REPRODUCE, REPORT_PRESET]:
+    for row in [*REPRODUCE, STILL_LONG, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
-        means = [", ".join(f"{trailing_means(e['scores'])[a - 1]:.2f}" for e in runs) for a in at]
+        means = [", ".join(_mean_at(e, a) for e in runs) for a in at]
         solved = _solved(runs)
         lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
     original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
@@ -690,16 +700,22 @@ def probe_sentence(data: dict) -> str:
     """Section 5's sentences on the template's probes: each one's mean over the first episodes, beside the text's."""
     base = _runs(data, TEMPLATE_TEXT)  # the probes' seeds are its seeds (TEMPLATE_SEEDS), so their means pair
     plain = _probe_stats(base)
-    hand, goal = (_probe_stats(_runs(data, row)) for row in (HAND_PROBE, GOAL_PROBE))
+    hand, still, goal = (_probe_stats(_runs(data, row)) for row in (HAND_PROBE, STILL_PROBE, GOAL_PROBE))
+    still_long = _runs(data, STILL_LONG)
     original = ORIGINAL_CURVE[PROBE_EPISODES]
-    lead = "Nor does the observation layout" if max(hand["mean"]) < original else "The observation layout matters"
+    # a probe "matters" where some seed's mean reaches the original's trailing mean at that episode
+    matters = [name for name, stats in (("the observation layout", hand), ("the goal's motion", still))
+               if max(stats["mean"]) >= original]
+    lead = ("Nor do the observation layout or the goal's motion" if not matters else
+            " and ".join(matters).capitalize() + (" matters" if len(matters) == 1 else " matter"))
     sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
-    return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): with the original's "
-            f"hand columns it scored {_span(hand['mean'])}, against {_span(plain['mean'])} as it is (the original: "
+    return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): the original's "
+            f"hand columns scored {_span(hand['mean'])}, a still goal {_span(still['mean'])} "
+            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['budget'] for e in still_long)}), "
+            f"against {_span(plain['mean'])} as it is (the original: "
             f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
             f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "
-            f"ten episodes on ({_span(goal['first10'])}, against {_span(plain['first10'])}): "
-            f"{_span(goal['mean'])} over the {PROBE_EPISODES}.")
+            f"ten episodes on ({_span(goal['first10'])}, against {_span(plain['first10'])}).")
 
 
 def reproduce_text(data: dict) -> str:
@@ -719,14 +735,14 @@ def reproduce_text(data: dict) -> str:
                 if table_more == unity_more else
                 f"the table's reading (a tenth of the noise) learnt {table_more} and Unity's dynamics {unity_more}")
     lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
-             f"(two readings, two dynamics) the trailing mean at episode 200 was at most "
+             f"the trailing mean at episode 200 was at most "
              f"{_best(template, 200):.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}; {compared} than the "
-             "text's reading.",
+             "text's.",
              f"The template's noise holds the hand above the goal's circle (touching it in {touch}), "
              f"{'yet' if not _solved(fixed) else 'and'} the `report` preset, bugs fixed, solved "
              f"{_solved(fixed)} of {len(fixed)}.",
              probe_sentence(data),
-             f"Unity's dynamics match the published facts no better: {facts}. The default stays damped."]
+             f"Unity's dynamics fit the published facts no better: {facts}. The default stays damped."]
     return " ".join(lines)
 
 

@@ -139,6 +139,29 @@ def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_shor
     assert stats == {"mean": [0.5, 0.2], "first10": [0.5, 0.0], "last10": [0.5, 2.0]}
     with pytest.raises(ValueError, match=f"fewer than {n}"):
         rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
+    # section 5's table: the trailing mean at an episode, "-" where the run stopped before it (solved or short)
+    assert rt._mean_at({"scores": [0.0] * 50 + [3.0] * 150}, 200) == "3.00"
+    assert rt._mean_at({"scores": [3.0] * 150}, 200) == "-"
+
+
+def test_probe_sentence_says_a_probe_matters_only_where_a_seed_reaches_the_originals_mean():
+    import report_tables as rt
+
+    n, original = rt.PROBE_EPISODES, rt.ORIGINAL_CURVE[rt.PROBE_EPISODES]
+
+    def data(still_score):
+        scores = {rt.TEMPLATE_TEXT.name: 1.0, rt.HAND_PROBE.name: 0.5, rt.STILL_PROBE.name: still_score,
+                  rt.GOAL_PROBE.name: 4.0}
+        rows = [rt.TEMPLATE_TEXT, *rt.TEMPLATE_PROBES]
+        return {key: dict(run(seed, None), budget=n, scores=[scores[row.name]] * n)
+                for row in rows for seed, key in zip(rt.TEMPLATE_SEEDS, row.keys, strict=True)}
+
+    below = rt.probe_sentence(data(original - 0.01))
+    assert below.startswith("Nor do the observation layout or the goal's motion (appendix B; seeds 0-2")
+    assert (f"the original's hand columns scored 0.50 to 0.50, a still goal {original - 0.01:.2f} to "
+            f"{original - 0.01:.2f} (0 of 2 solved in {n}), against 1.00 to 1.00 as it is") in below
+    assert "the goal pays more from the first ten episodes on (4.00 to 4.00, against 1.00 to 1.00)" in below
+    assert rt.probe_sentence(data(original)).startswith("The goal's motion matters (appendix B")
 
 
 def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration_did_not_run():
