@@ -293,6 +293,11 @@ def paired_table(data: dict, columns: list[Row]) -> str:
     return "\n".join(lines)
 
 
+def _mean_at(trailing: np.ndarray, episode: int) -> str:
+    """A table cell: a run's trailing-100 mean at ``episode``, or "-" where the run stopped before it."""
+    return f"{trailing[episode - 1]:.2f}" if len(trailing) >= episode else "-"
+
+
 def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
     """Each run's trailing-100 mean at a few episodes (a run stopped by hand included, flagged), and its outcome."""
     head = " | ".join(f"mean at {a}" for a in at)
@@ -300,8 +305,7 @@ def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150
     for name, keys in ((r.name, r.keys) for r in rows):
         for e in sorted(load_entries(data, [k for k in keys if _has(data, k)]), key=lambda e: e["seed"]):
             trailing = trailing_means(e["scores"])
-            means = [trailing[a - 1] if len(trailing) >= a else None for a in at]  # "-" past a run's last episode
-            cells = " | ".join("-" if m is None else f"{m:.2f}" for m in means)
+            cells = " | ".join(_mean_at(trailing, a) for a in at)
             if e["solved_episode"] is not None:
                 outcome = f"solved at {e['solved_episode']}"
             elif e.get("stopped"):
@@ -394,12 +398,6 @@ def reproduce_table(data: dict) -> str:
     return "\n".join([*lines, f"| the original report, on the Unity arm (one run) | {original} | solved at 264 |"])
 
 
-def _mean_at(entry: dict, episode: int) -> str:
-    """A run's trailing-100 mean at ``episode``, or "-" where it stopped before (solved, or a shorter run)."""
-    scores = entry["scores"]
-    return f"{trailing_means(scores)[episode - 1]:.2f}" if len(scores) >= episode else "-"
-
-
 def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
@@ -411,7 +409,8 @@ def reproduce_summary_table(data: dict) -> str:
              REPORT_PRESET.name: "`report` preset (bugs fixed)"}
     for row in [*REPRODUCE, STILL_LONG, REPORT_PRESET]:
         runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
-        means = [", ".join(_mean_at(e, a) for e in runs) for a in at]
+        trailing = [trailing_means(e["scores"]) for e in runs]
+        means = [", ".join(_mean_at(t, a) for t in trailing) for a in at]
         solved = _solved(runs)
         lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
     original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
@@ -711,7 +710,7 @@ def probe_sentence(data: dict) -> str:
     sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
     return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): the original's "
             f"hand columns scored {_span(hand['mean'])}, a still goal {_span(still['mean'])} "
-            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['budget'] for e in still_long)}), "
+            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['config_episodes'] for e in still_long)}), "
             f"against {_span(plain['mean'])} as it is (the original: "
             f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
             f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "

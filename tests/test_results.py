@@ -140,8 +140,8 @@ def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_shor
     with pytest.raises(ValueError, match=f"fewer than {n}"):
         rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
     # section 5's table: the trailing mean at an episode, "-" where the run stopped before it (solved or short)
-    assert rt._mean_at({"scores": [0.0] * 50 + [3.0] * 150}, 200) == "3.00"
-    assert rt._mean_at({"scores": [3.0] * 150}, 200) == "-"
+    assert rt._mean_at(rt.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
+    assert rt._mean_at(rt.trailing_means([3.0] * 150), 200) == "-"
 
 
 def test_probe_sentence_says_a_probe_matters_only_where_a_seed_reaches_the_originals_mean():
