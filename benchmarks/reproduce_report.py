@@ -13,7 +13,16 @@ full batch), and puts back what the project fixed:
 - the time limit treated as terminal (no bootstrap at episode 1000).
 
 Its variants are the report's two readings of its schedule and noise (its
-text: every 5 steps, sigma 0.1; its table: every 4 steps, sigma 0.01).
+text: every 5 steps, sigma 0.1; its table: every 4 steps, sigma 0.01), and
+the course's own recipes (:data:`COURSE_RECIPES`): ``template``, the
+template's ``ddpg_agent.py`` and ``model.py`` as written on one arm (networks
+400-300, learning rates 1e-4 and 1e-3, one update a step, no clipping, OU
+sigma 0.2); ``benchmark``, the course's "Benchmark Implementation" page on 20
+arms (the template plus one shared buffer, 10 updates after every 20 steps and
+the critic's gradient norm clipped at 1), with the fix most course solutions
+made to its noise (Gaussian increments, one process per arm); and
+``benchmark_template_noise``, the same with the template's noise as written
+(uniform increments, one draw of the action's size added to every arm alike).
 The quirks live here, not in agent.py. ``--dynamics unity`` runs it on the
 Unity prefab's undamped arm (``reacher_env.DYNAMICS``). Probes of what else
 differs from the original change one thing each: ``--hand-obs segment`` gives
@@ -26,6 +35,9 @@ run so far, flagged ``stopped``).
 
     python benchmarks/reproduce_report.py --variant text --seeds 0 1 --episodes 300 [--threads 1] [--dynamics unity]
         [--hand-obs segment] [--goal-size 5] [--goal-speed 1]
+    python benchmarks/reproduce_report.py --variant benchmark --seeds 0 1 2 --episodes 200 [--dynamics unity]
+
+The course recipes' runs land under ``reproduce/<variant>/<dynamics>/seed<N>``.
 """
 
 from __future__ import annotations
@@ -51,6 +63,38 @@ VARIANTS: dict[str, dict] = {
     "table": dict(learn_every=4, ou_sigma=0.01),
 }
 """The report's schedule and noise: as its text gives them, and as its table does."""
+TEMPLATE: dict = dict(
+    relabel_share=0.0, relabel_achieved=0.0, twin_critics=False, target_noise=0.0, policy_delay=1,
+    actor_units=(400, 300), critic_units=(400, 300), lr_actor=1e-4, lr_critic=1e-3, weight_decay=0.0,
+    batch_size=128, buffer_size=100_000, gamma=0.99, tau=1e-3, ou_mu=0.0, ou_theta=0.15, ou_sigma=0.2,
+    ou_sigma_decay=1.0, ou_sigma_min=0.0, normalize_obs=False, critic_grad_clip=0.0,
+    learn_every=1, learn_updates=1,
+    warmup=129,  # the template learns once the buffer holds more than a batch: len(memory) > 128
+)
+"""The course template's ``ddpg_agent.py`` and ``model.py`` as ``DDPGConfig`` fields."""
+BENCHMARK: dict = dict(TEMPLATE, learn_every=20, learn_updates=10, critic_grad_clip=1.0)
+"""The "Benchmark Implementation" page's amendments to the template: 10 updates after every 20 steps, the
+critic's gradient norm clipped at 1 (its third amendment, 20 arms into one buffer, is the recipe's ``arms``)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Recipe:
+    """One of the course's own recipes: the template's fields, how many arms, and which noise."""
+
+    fields: dict
+    """``DDPGConfig`` fields, all of them given (the template's defaults are not this project's)."""
+    arms: int
+    """Arms into one shared buffer (1, or the course's version 2's 20)."""
+    template_noise: bool
+    """The template's OU noise as written (uniform increments, one draw for all arms), else Gaussian per arm."""
+
+
+COURSE_RECIPES: dict[str, Recipe] = {
+    "template": Recipe(TEMPLATE, 1, True),
+    "benchmark": Recipe(BENCHMARK, 20, False),
+    "benchmark_template_noise": Recipe(BENCHMARK, 20, True),
+}
+"""The course's recipes, by ``--variant`` (see the module's docstring)."""
 HAND_OBS = ("shoulder", "segment")
 """The hand's observation columns: ours (relative to the shoulder), or the original's (constant, see below)."""
 
@@ -82,12 +126,46 @@ def template_init(net: torch.nn.Module, seed: int) -> None:
             layer.bias.uniform_(-bound, bound, generator=gen)
 
 
+class OneDrawForAllArms:
+    """The template's noise on N arms: its process has the action's shape (4,), so ``act`` adds one draw to all.
+
+    Args:
+        noise: The process, of shape (A,).
+        num_arms: N: each sample is that one draw repeated for N arms, (N, A).
+    """
+
+    def __init__(self, noise: A.OUNoise, num_arms: int) -> None:
+        self.noise, self.num_arms = noise, num_arms
+
+    @property
+    def sigma(self) -> float:
+        return self.noise.sigma
+
+    @sigma.setter
+    def sigma(self, value: float) -> None:
+        self.noise.sigma = value
+
+    def reset(self) -> None:
+        self.noise.reset()
+
+    def sample(self) -> np.ndarray:
+        return np.tile(self.noise.sample(), (self.num_arms, 1))
+
+
 class TimeLimitIsTerminal(gym.Wrapper):
     """Reports the time limit's cut as a termination, as the template's ``done`` taught its critic."""
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, reward, terminated or truncated, False, info
+
+
+class VectorTimeLimitIsTerminal(gym.vector.VectorWrapper):
+    """:class:`TimeLimitIsTerminal` for a vector env: each arm's truncation reported as its termination."""
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, info = self.env.step(actions)
+        return obs, rewards, terminated | truncated, np.zeros_like(truncated), info
 
 
 class HandInSegmentFrame(gym.ObservationWrapper):
@@ -108,42 +186,79 @@ class HandInSegmentFrame(gym.ObservationWrapper):
 
 def run_key(variant: str, seed: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
             goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> str:
-    """The results.json key of one run: each setting that differs from the env's default adds a suffix.
+    """The results.json key of one run: each probe setting that differs from the env's default adds a suffix.
+
+    The course's recipes (:data:`COURSE_RECIPES`) name the dynamics as a level of their own; the report's
+    readings, recorded before them, as a suffix.
 
     >>> run_key("text", 0), run_key("text", 1, dynamics="unity"), run_key("table", 2, goal_size=10.0)
     ('reproduce/text/seed0', 'reproduce/text_unity/seed1', 'reproduce/table_goal_size10/seed2')
+    >>> run_key("benchmark", 0), run_key("template", 1, dynamics="unity")
+    ('reproduce/benchmark/damped/seed0', 'reproduce/template/unity/seed1')
     """
-    suffix = "" if dynamics == reacher_env.DEFAULT_DYNAMICS else f"_{dynamics}"
-    suffix += "" if hand_obs == "shoulder" else f"_hand_{hand_obs}"
+    suffix = "" if hand_obs == "shoulder" else f"_hand_{hand_obs}"
     suffix += "" if goal_size == reacher_env.GOAL_SIZE else f"_goal_size{goal_size:g}"
     suffix += "" if goal_speed == reacher_env.GOAL_SPEED else f"_goal_speed{goal_speed:g}"
-    return f"reproduce/{variant}{suffix}/seed{seed}"
+    if variant in COURSE_RECIPES:
+        return f"reproduce/{variant}{suffix}/{dynamics}/seed{seed}"
+    dyn = "" if dynamics == reacher_env.DEFAULT_DYNAMICS else f"_{dynamics}"
+    return f"reproduce/{variant}{dyn}{suffix}/seed{seed}"
 
 
 def template_env(dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
-                 goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> gym.Env:
-    """The arm as the template saw it: the time limit terminal, and the probes' changes (see :func:`run_key`)."""
+                 goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED,
+                 arms: int = 1) -> gym.Env | gym.vector.VectorEnv:
+    """The arm as the template saw it: the time limit terminal, and the probes' changes (see :func:`run_key`).
+
+    With ``arms`` above 1, a vector env of that many arms (the course's version 2 has 20).
+    """
     if hand_obs not in HAND_OBS:
         raise ValueError(f"hand_obs must be 'shoulder' (ours) or 'segment' (the original's), got {hand_obs!r}")
-    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics, goal_size=goal_size, goal_speed=goal_speed)
+    settings = dict(dynamics=dynamics, goal_size=goal_size, goal_speed=goal_speed)
+    if arms > 1:
+        envs = gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point", **settings)
+        if hand_obs == "segment":
+            raise ValueError("hand_obs='segment' is a probe of one arm; the course recipes run with ours")
+        return VectorTimeLimitIsTerminal(envs)
+    env = gym.make(reacher_env.ENV_ID, **settings)
     return TimeLimitIsTerminal(HandInSegmentFrame(env) if hand_obs == "segment" else env)
 
 
 def template_agent(variant: str, seed: int) -> A.Agent:
-    """The report's agent: the ``report`` preset with ``variant``'s fields, and the template's quirks."""
-    cfg = A.DDPGConfig.report(seed=seed, **VARIANTS[variant])
-    agent = A.Agent(33, 4, cfg, "cpu")
+    """The agent of ``variant``: a course recipe, or the ``report`` preset with a reading's fields; quirks included.
+
+    The quirks: the template's initialisation (:func:`template_init`) and its uniform OU noise (for ``benchmark``,
+    the per-arm Gaussian noise of :class:`agent.OUNoise` instead).
+    """
+    recipe = COURSE_RECIPES.get(variant)
+    if recipe is not None:
+        cfg, arms = A.DDPGConfig(**recipe.fields, seed=seed), recipe.arms
+    elif variant in VARIANTS:
+        cfg, arms = A.DDPGConfig.report(seed=seed, **VARIANTS[variant]), 1
+    else:
+        raise ValueError(f"unknown variant {variant!r}; expected one of {sorted([*VARIANTS, *COURSE_RECIPES])}")
+    agent = A.Agent(33, 4, cfg, "cpu", num_arms=arms)
     # The template seeded each network and its target alike, so each pair starts equal.
     for nets, net_seed in (((agent.actor, agent.actor_target), seed), ((agent.critic, agent.critic_target), seed + 1)):
         for net in nets:
             template_init(net, net_seed)
-    agent.noise = UniformOUNoise((4,), seed + 3, cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
+    if recipe is None or recipe.template_noise:
+        noise = UniformOUNoise((4,), seed + 3, cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
+        agent.noise = noise if arms == 1 else OneDrawForAllArms(noise, arms)
     return agent
+
+
+def quirks(variant: str) -> list[str]:
+    """What ``variant`` keeps of the template that this project fixed, for its record."""
+    recipe = COURSE_RECIPES.get(variant)
+    noise = "Gaussian OU increments, one process per arm" if recipe and not recipe.template_noise \
+        else "uniform OU increments" + (", one draw for every arm" if recipe and recipe.arms > 1 else "")
+    return [noise, "fan-out init", "time limit terminal"]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--variant", choices=sorted(VARIANTS), required=True)
+    parser.add_argument("--variant", choices=sorted([*VARIANTS, *COURSE_RECIPES]), required=True)
     parser.add_argument("--seeds", type=int, nargs="+", required=True)
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
@@ -154,26 +269,29 @@ def main() -> None:
     parser.add_argument("--goal-speed", type=float, default=reacher_env.GOAL_SPEED,
                         help="the goal's most degrees a tick")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
+    parser.add_argument("--progress", action="store_true", help="a progress bar on stderr, episode by episode")
     args = parser.parse_args()
     if args.episodes < 1 or args.threads < 1:
         parser.error("--episodes and --threads must be >= 1")
     probe = dict(dynamics=args.dynamics, hand_obs=args.hand_obs, goal_size=args.goal_size,
                  goal_speed=args.goal_speed)
+    recipe = COURSE_RECIPES.get(args.variant)
+    arms = recipe.arms if recipe else 1
     try:
-        template_env(**probe).close()  # bad settings fail here, before any seed runs
+        template_env(**probe, arms=arms).close()  # bad settings fail here, before any seed runs
     except ValueError as e:
         parser.error(str(e))
     torch.set_num_threads(args.threads)
     signal.signal(signal.SIGTERM, signal.default_int_handler)  # a kill records the run so far, as Ctrl-C does
     for seed in args.seeds:
         agent = template_agent(args.variant, seed)
-        env = template_env(**probe)
-        result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=False)
+        env = template_env(**probe, arms=arms)
+        result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
+        env.close()
         trailing = A.trailing_means(result.scores)
-        entry = {"seed": seed, "arms": 1, "budget": args.episodes, "variant": args.variant, **probe,
+        entry = {"seed": seed, "arms": arms, "budget": args.episodes, "variant": args.variant, **probe,
                  **result.to_entry(),
-                 "config": dataclasses.asdict(agent.config), "quirks": ["uniform OU increments", "fan-out init",
-                                                                        "time limit terminal"],
+                 "config": dataclasses.asdict(agent.config), "quirks": quirks(args.variant),
                  "mean_at": {str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n},
                  **results.provenance(" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]))}
         key = run_key(args.variant, seed, **probe)

@@ -267,3 +267,49 @@ def test_the_reproductions_probes_change_one_thing_each_and_name_it_in_the_key()
     np.testing.assert_array_equal(still.step(action)[0][goal], first[goal])  # a goal that does not move
     with pytest.raises(ValueError, match="hand_obs must be"):
         rr.template_env(hand_obs="elbow")
+
+
+def test_the_course_recipes_are_the_template_with_the_benchmark_pages_amendments():
+    """reproduce_report's course recipes: the template's fields, 20 arms for the benchmark, and each noise."""
+    import numpy as np
+    import reproduce_report as rr
+
+    template = rr.template_agent("template", seed=1)
+    cfg = template.config
+    assert (cfg.actor_units, cfg.critic_units, cfg.lr_actor, cfg.lr_critic) == ((400, 300), (400, 300), 1e-4, 1e-3)
+    assert (cfg.learn_every, cfg.learn_updates, cfg.critic_grad_clip, cfg.ou_sigma) == (1, 1, 0.0, 0.2)
+    assert template.num_arms == 1 and isinstance(template.noise, rr.UniformOUNoise)
+    bench = rr.template_agent("benchmark", seed=1)
+    assert bench.num_arms == 20 and (bench.config.learn_every, bench.config.learn_updates) == (20, 10)
+    assert bench.config.critic_grad_clip == 1.0 and bench.config.buffer_size == 100_000
+    assert bench.config == A.DDPGConfig(**{**rr.TEMPLATE, "learn_every": 20, "learn_updates": 10,
+                                           "critic_grad_clip": 1.0}, seed=1)
+    per_arm = np.array([bench.noise.sample() for _ in range(300)])  # (T, 20, 4): Gaussian, one process an arm
+    assert per_arm.shape == (300, 20, 4) and abs(per_arm[100:].mean()) < 0.05 and per_arm[-1].std() > 0.1
+    shared = rr.template_agent("benchmark_template_noise", seed=1)
+    draws = np.array([shared.noise.sample() for _ in range(300)])
+    assert (draws == draws[:, :1]).all()  # one draw added to every arm alike
+    assert draws[100:].mean() > 0.5  # the template's uniform increments drift up, to about 0.67
+    states = np.zeros((20, 33), np.float32)
+    acts = shared.act(states)
+    assert acts.shape == (20, 4) and (acts == acts[:1]).all()
+    assert rr.run_key("benchmark_template_noise", 2, dynamics="unity") == \
+        "reproduce/benchmark_template_noise/unity/seed2"
+    assert rr.quirks("benchmark")[0].startswith("Gaussian") and rr.quirks("template")[0].startswith("uniform")
+    with pytest.raises(ValueError, match="unknown variant"):
+        rr.template_agent("pendulum", seed=0)
+
+
+def test_the_vector_reproduction_reports_each_arms_time_limit_as_terminal():
+    import numpy as np
+    import reproduce_report as rr
+
+    import reacher_env
+
+    envs = rr.template_env(arms=3)
+    envs.reset(seed=0)
+    for _ in range(reacher_env.MAX_EPISODE_STEPS - 1):
+        _, _, terminated, truncated, _ = envs.step(np.zeros((3, 4), np.float32))
+        assert not terminated.any() and not truncated.any()
+    _, _, terminated, truncated, _ = envs.step(np.zeros((3, 4), np.float32))
+    assert terminated.all() and not truncated.any()
