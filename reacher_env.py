@@ -1285,10 +1285,12 @@ class UnityEnvironment:
 
     @property
     def number_brains(self) -> int:
+        """Brains in the build: one."""
         return 1
 
     @property
     def number_external_brains(self) -> int:
+        """Brains that Python acts for: the one."""
         return 1
 
     @property
