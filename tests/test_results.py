@@ -190,8 +190,15 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
     for arms in (1, 20):
         default = A.DDPGConfig.for_arms(arms)
         configs = {name: A.DDPGConfig.for_arms(arms, **fields) for name, fields in bench_budget.VARIANTS.items()}
-        # a misspelt field or a bad value raises above; apart from the default, a variant's fields set its name
-        assert all(cfg == default for name, cfg in configs.items() if name == "the default")
+        # a misspelt field or a bad value raises above; a variant's name says what its config is
+        assert configs["the default"] == default
+        for name, cfg in configs.items():
+            schedule = re.search(r"(\d+) updates of batch (\d+) every (\d+) steps", name)
+            if schedule:
+                assert (cfg.learn_updates, cfg.batch_size, cfg.learn_every) == tuple(map(int, schedule.groups())), name
+            units = re.search(r"networks (\d+)/(\d+)", name)
+            expected = tuple(map(int, units.groups())) if units else default.actor_units
+            assert cfg.actor_units == cfg.critic_units == expected, name
     one = A.DDPGConfig()
     assert bench_budget.VARIANTS["5 updates of batch 256 every 10 steps"] == dict(
         learn_updates=one.learn_updates, batch_size=one.batch_size)
