@@ -152,6 +152,46 @@ DEFAULT_DYNAMICS = "damped"
 """The envs' default ``dynamics``."""
 
 
+def make_dynamics(spec: str) -> Dynamics:
+    """The :class:`Dynamics` that ``spec`` names: a key of :data:`DYNAMICS`, or a key with fields changed.
+
+    A probe between the two names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
+    ``"unity:joint_damping=5,joint_armature=1"`` (numbers for the numeric fields, ``hinge``/``body`` for
+    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``); every env's ``dynamics`` argument takes such a spec.
+
+    Raises:
+        ValueError: an unknown key or field, or a value of the wrong kind.
+    """
+    if not isinstance(spec, str):
+        raise ValueError(f"dynamics must be a string, one of {sorted(DYNAMICS)} or e.g. 'damped:joint_damping=40', "
+                         f"got {spec!r}")
+    base, _, changes = spec.partition(":")
+    if base not in DYNAMICS:
+        raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)}, optionally with fields changed "
+                         f"('damped:joint_damping=40'), got {spec!r}")
+    fields = {f.name: f.type for f in dataclasses.fields(Dynamics)}
+    values: dict[str, Any] = {}
+    for change in filter(None, changes.split(",")):
+        name, eq, text = change.partition("=")
+        if name not in fields or not eq:
+            raise ValueError(f"dynamics {spec!r}: {change!r} is not field=value for a field of {sorted(fields)}")
+        try:
+            if name == "speed_bound":
+                if text not in ("hinge", "body"):
+                    raise ValueError
+                values[name] = text
+            elif name == "hand_in_mass":
+                values[name] = {"0": False, "1": True}[text]
+            else:
+                values[name] = float(text)
+                if not (math.isfinite(values[name]) and values[name] >= 0):
+                    raise ValueError
+        except (KeyError, ValueError):
+            raise ValueError(f"dynamics {spec!r}: bad value {text!r} for {name} (numbers >= 0; speed_bound: "
+                             "hinge or body; hand_in_mass: 0 or 1)") from None
+    return dataclasses.replace(DYNAMICS[base], **values)
+
+
 class ObsField(NamedTuple):
     """One block of the observation: its name, columns ``start:stop``, meaning and unit."""
 
@@ -617,7 +657,8 @@ class ReacherTask:
         gravity: Acceleration along world z, units/s^2.
         max_episode_steps: Env steps until the episode is truncated; None: never
             (a single env leaves its limit to Gymnasium's ``TimeLimit``).
-        dynamics: A key of :data:`DYNAMICS`: ``"damped"`` or ``"unity"``.
+        dynamics: A key of :data:`DYNAMICS`, ``"damped"`` or ``"unity"``, or a probe between them
+            (:func:`make_dynamics`).
     """
 
     def __init__(
@@ -642,10 +683,8 @@ class ReacherTask:
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
                                               or not isinstance(max_episode_steps, int) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
-        if dynamics not in DYNAMICS:
-            raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)}, got {dynamics!r}")
         self.dynamics = dynamics
-        self.physics = ArmPhysics(num_arms, goal_size, gravity, deviation > 0, DYNAMICS[dynamics])
+        self.physics = ArmPhysics(num_arms, goal_size, gravity, deviation > 0, make_dynamics(dynamics))
         self.num_arms = num_arms
         self.goal_size = float(goal_size)
         self.goal_speed = float(goal_speed)
@@ -1258,8 +1297,7 @@ class UnityEnvironment:
             raise ValueError(f"num_agents must be an integer >= 1 (1 or 20 in the course), got {num_agents!r}")
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise ValueError(f"seed must be an integer, got {seed!r}")
-        if dynamics not in DYNAMICS:
-            raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)}, got {dynamics!r}")
+        make_dynamics(dynamics)  # a bad spec fails here
         self.num_agents, self.dynamics, self._seed = num_agents, dynamics, seed
         self.reset_parameters = {"goal_speed": GOAL_SPEED, "goal_size": GOAL_SIZE}
         self.academy_name = "Academy"

@@ -107,12 +107,16 @@ def probe(dynamics: str, episodes: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--dynamics", nargs="+", choices=sorted(reacher_env.DYNAMICS),
-                        default=list(reacher_env.DYNAMICS))
+    parser.add_argument("--dynamics", nargs="+", default=list(reacher_env.DYNAMICS),
+                        help="keys of reacher_env.DYNAMICS, or probes between them ('damped:joint_damping=40')")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    try:
+        [reacher_env.make_dynamics(d) for d in args.dynamics]
+    except ValueError as e:
+        parser.error(str(e))
     for dynamics in args.dynamics:
         policies_out = probe(dynamics, args.episodes)
         print(f"{dynamics}:")

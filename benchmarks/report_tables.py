@@ -1,9 +1,11 @@
 """Report.md's tables and its sentences with figures, generated from results.json.
 
 Each generated block sits in Report.md between ``<!-- table: NAME -->`` (or
-``<!-- text: NAME -->``) and ``<!-- /table -->`` (``<!-- /text -->``);
-``tests/test_product.py`` checks that every such block equals what this
-script makes for it now, so no figure in the report is typed in. The
+``<!-- text: NAME -->``) and ``<!-- /table -->`` (``<!-- /text -->``), and
+each figure in a sentence written in Report.md itself between
+``<!-- fig: NAME -->`` and ``<!-- /fig -->`` on one line (:func:`figures`);
+``tests/test_product.py`` checks that every such block and figure equals what
+this script makes for it now, so no figure in the report is typed in. The
 configurations the report compares are :data:`ROWS`: each names its runs'
 keys and the config they trained with, which the tests check against what
 each run recorded. After new runs:
@@ -26,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from random_play import FIT_LEVEL, PUBLIC_RANDOM
 from reproduce_report import VARIANTS, run_key
 from sweep import (
     _fmt,
@@ -47,6 +50,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
 REPORT = os.path.join(ROOT, "Report.md")
 BLOCK = re.compile(r"(<!-- (table|text): (\S+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
+FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
+"""A figure in a sentence of Report.md: the generator fills it from :func:`figures`."""
 
 
 def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
@@ -195,6 +200,66 @@ STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
 """The still goal's seeds 0 and 1 ran on to 300 episodes (seed 1 rose late in its first 100): section 5's table."""
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
+
+# The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
+COURSE_VARIANTS = {"benchmark": "the Benchmark Implementation, per-arm Gaussian noise",
+                   "benchmark_template_noise": "the Benchmark Implementation, the template's noise",
+                   "template": "the template as written, one arm"}
+"""The course recipes the report shows, by ``reproduce_report`` variant, in its order."""
+COURSE_AT = (25, 50, 75, 100)
+"""The episodes at which section 5's table gives each course run's episode score."""
+BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read from its plot (../shared/reference.md)",
+                  "at": {25: "about 1", 50: "about 20", 75: "37-39", 100: "37-39"}, "solved": "near 130"}
+"""The published curve of the course's benchmark recipe on the Unity build (20 arms): outside figures."""
+
+
+def course_rows(data: dict) -> list[Row]:
+    """One row per course recipe and dynamics with runs recorded (reproduce/<variant>/<dynamics>/seed<N>)."""
+    from reproduce_report import COURSE_RECIPES
+
+    rows = []
+    for variant in COURSE_VARIANTS:
+        recipe = COURSE_RECIPES[variant]
+        for dynamics in reacher_env.DYNAMICS:
+            prefix = f"reproduce/{variant}/{dynamics}/"
+            keys = sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
+            if keys:
+                rows.append(Row(f"{COURSE_VARIANTS[variant]} ({dynamics})", keys, arms=recipe.arms,
+                                fields=dict(recipe.fields), dynamics=dynamics))
+    return rows
+
+
+def course_table(data: dict) -> str:
+    """Section 5: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
+    head = " | ".join(f"score at {a}" for a in COURSE_AT)
+    lines = [f"| recipe (dynamics) | arms | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 4) + "|"]
+    for row in course_rows(data):
+        runs = sorted(load_entries(data, row.keys), key=lambda e: e["seed"])
+        cells = [", ".join(f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for e in runs)
+                 for a in COURSE_AT]
+        solved = [str(e["solved_episode"]) for e in runs if e["solved_episode"] is not None]
+        within = max(e["config_episodes"] for e in runs)
+        outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
+        lines.append(f"| {row.name} | {row.arms} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
+    page = " | ".join(BENCHMARK_PAGE["at"][a] for a in COURSE_AT)
+    lines.append(f"| the Benchmark Implementation, published (Unity) | 20 | one run | {page} "
+                 f"| {BENCHMARK_PAGE['solved']} |")
+    return "\n".join(lines)
+
+
+def random_play_table(data: dict) -> str:
+    """Section 5: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
+    lines = ["| random play | episodes | mean | median | 90th percentile | max | P(ten as low as the public) "
+             "| P(ten as high) | fits |", "|---" * 9 + "|"]
+    for dynamics in reacher_env.DYNAMICS:
+        e = data[f"random_play/{dynamics}"]
+        s, fit = np.asarray(e["scores"]), e["fit"]["1"]
+        lines.append(f"| {dynamics} | {len(s)} | {s.mean():.2f} | {np.median(s):.2f} | {np.percentile(s, 90):.2f} "
+                     f"| {s.max():.2f} | {fit['p_low']:.3f} | {fit['p_high']:.3f} | {'yes' if fit['fits'] else 'no'} |")
+    pub = np.asarray(PUBLIC_RANDOM)
+    lines.append(f"| ten public notebooks (Unity) | {len(pub)} | {pub.mean():.2f} | {np.median(pub):.2f} "
+                 f"| {np.percentile(pub, 90):.2f} | {pub.max():.2f} | | | |")
+    return "\n".join(lines)
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, *TEMPLATE_PROBES, DEFAULT_1ARM, SCHEDULE_20ARM,
                    PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
@@ -469,6 +534,8 @@ def tables(data: dict) -> dict[str, str]:
         "reproduce": reproduce_table(data),
         "reproduce_summary": reproduce_summary_table(data),
         "template_probes": template_probe_table(data),
+        "course_recipes": course_table(data),
+        "random_play": random_play_table(data),
     }
 
 
@@ -815,8 +882,6 @@ def budget_text() -> str:
             "machine):")
 
 
-PUBLIC_RANDOM = (0.0, 0.077, 0.098, 0.13, 0.13, 0.15, 0.30, 0.35, 0.42, 0.50)
-"""A random episode's score as ten public notebooks of the course print it, on the Unity arm."""
 PROBE_POLICIES = {
     "random uniform": "random, U(-1, 1) each step",
     "random gaussian": "random, N(0, 1) clipped (the course notebooks')",
@@ -965,14 +1030,34 @@ PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, PREVIOUS_1ARM],
 """The report's seed plots: file name, rows and title."""
 
 
-def render(report: str, generated: dict[str, str]) -> str:
-    """``report`` with each generated block replaced by its text now; raises on an unknown name."""
+def figures(data: dict) -> dict[str, str]:
+    """Every figure that a sentence of Report.md quotes, by name, as the sentence shows it."""
+    random = {d: data[f"random_play/{d}"] for d in reacher_env.DYNAMICS}
+    pub = np.asarray(PUBLIC_RANDOM)
+    made = {"public_random_median": f"{np.median(pub):.2f}", "public_random_max": f"{pub.max():.2f}",
+            "fit_level": f"{FIT_LEVEL:g}"}
+    for d, e in random.items():
+        made[f"random_episodes_{d}"] = str(len(e["scores"]))
+        made[f"random_mean_{d}"] = f"{np.mean(e['scores']):.2f}"
+        made[f"random_median_{d}"] = f"{np.median(e['scores']):.2f}"
+        made[f"random_p_low_{d}"] = f"{e['fit']['1']['p_low']:.3f}"
+        made[f"random_p_low20_{d}"] = f"{e['fit']['20']['p_low']:.3f}"
+    return made
+
+
+def render(report: str, generated: dict[str, str], figs: dict[str, str] | None = None) -> str:
+    """``report`` with each generated block and marked figure replaced by its value now; raises on an unknown name."""
     def swap(m: re.Match) -> str:
         if m.group(3) not in generated:
             raise KeyError(f"Report.md names block {m.group(3)!r}; this script makes {sorted(generated)}")
         return f"{m.group(1)}{generated[m.group(3)]}\n{m.group(5)}"
 
-    return BLOCK.sub(swap, report)
+    def fill(m: re.Match) -> str:
+        if m.group(2) not in (figs or {}):
+            raise KeyError(f"Report.md marks figure {m.group(2)!r}; this script makes {sorted(figs or {})}")
+        return f"{m.group(1)}{figs[m.group(2)]}{m.group(4)}"
+
+    return FIGURE.sub(fill, BLOCK.sub(swap, report))
 
 
 def main() -> None:
@@ -980,19 +1065,20 @@ def main() -> None:
     parser.add_argument("--write", action="store_true", help="rewrite the table blocks of Report.md")
     args = parser.parse_args()
     with open(RESULTS) as f:
-        generated = blocks(json.load(f))
+        data = json.load(f)
+    generated = blocks(data)
     if args.write:
         with open(REPORT) as f:
-            text = render(f.read(), generated)
+            text = render(f.read(), generated, figures(data))
         agent.atomic_write(REPORT, lambda f: f.write(text.encode()))
-        with open(RESULTS) as f:
-            data = json.load(f)
         for name, (rows, title) in PLOTS.items():
             profile_plot(data, rows, os.path.join(ROOT, name), title)
         print(f"rewrote the generated blocks of {REPORT} and the plots {', '.join(PLOTS)}")
         return
     for name, text in generated.items():
         print(f"<!-- {name} -->\n{text}\n")
+    for name, text in figures(data).items():
+        print(f"<!-- fig: {name} -->{text}<!-- /fig -->")
 
 
 if __name__ == "__main__":

@@ -262,7 +262,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", required=True)
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--dynamics", choices=sorted(reacher_env.DYNAMICS), default="damped")
+    parser.add_argument("--dynamics", default=reacher_env.DEFAULT_DYNAMICS,
+                        help="a key of reacher_env.DYNAMICS, or a probe between them ('damped:joint_damping=40')")
     parser.add_argument("--hand-obs", choices=HAND_OBS, default="shoulder",
                         help="the hand's columns: ours (relative to the shoulder) or the original's (constant)")
     parser.add_argument("--goal-size", type=float, default=reacher_env.GOAL_SIZE, help="the goal's diameter")

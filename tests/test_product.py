@@ -58,6 +58,10 @@ def test_report_blocks_are_what_the_script_makes_now():
     assert set(found) == set(generated), "Report.md lacks a generated block, or names an unknown one"
     for name, text in found.items():
         assert text == generated[name] + "\n", f"block {name!r} is stale: python benchmarks/report_tables.py --write"
+    figs = rt.figures(RESULTS)
+    for m in rt.FIGURE.finditer(REPORT):  # every figure a sentence quotes
+        assert m.group(2) in figs, f"Report.md marks figure {m.group(2)!r}, which report_tables.figures lacks"
+        assert m.group(3) == figs[m.group(2)], f"figure {m.group(2)!r} is stale: report_tables.py --write"
     images = set(re.findall(r"!\[[^]]*\]\(([^)]+)\)", REPORT))
     assert {"scores.png", "trained_arm.gif", "seeds.png"} <= images and all((ROOT / i).exists() for i in images)
 
@@ -113,6 +117,21 @@ def test_every_report_row_ran_the_config_it_names():
     today = _as_recorded(A.DDPGConfig.for_arms(1, seed=NOTEBOOK_RUN["seed"]))
     assert not config_mismatches(NOTEBOOK_RUN["config"], today), \
         "the notebook's recorded run is of another config than today's default: rerun it"
+
+
+def test_every_course_recipe_run_ran_its_recipe():
+    """Section 5's course rows: each run trained the recipe its variant names, on the arms and dynamics it names."""
+    import sweep
+    from reproduce_report import COURSE_RECIPES
+
+    rows = rt.course_rows(RESULTS)
+    for row in rows:
+        for e in sweep.load_entries(RESULTS, row.keys):
+            variant = e["key"].split("/")[1]
+            assert e["variant"] == variant and row.arms == COURSE_RECIPES[variant].arms == e["arms"], e["key"]
+            assert not config_mismatches(e["config"], row.config(e["seed"])), e["key"]
+            assert e["dynamics"] == row.dynamics == e["key"].split("/")[2], e["key"]
+            assert e["quirks"][0].startswith("Gaussian") == (variant == "benchmark"), e["key"]
 
 
 def test_a_config_field_added_since_a_run_breaks_no_record():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -612,3 +613,19 @@ def test_relabel_goals_near_the_hand():
     assert 0.35 * (near > 0).mean() < (half > 0).mean() < 0.65 * (near > 0).mean()  # about half the rows
     with pytest.raises(ValueError, match="achieved_share"):
         R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=1.5)
+
+
+def test_a_dynamics_spec_changes_the_named_fields_of_an_entry_and_bad_ones_say_why():
+    assert R.make_dynamics("damped") == R.DYNAMICS["damped"]
+    probe = R.make_dynamics("unity:joint_damping=5,joint_armature=0.5")
+    assert probe == dataclasses.replace(R.DYNAMICS["unity"], joint_damping=5.0, joint_armature=0.5)
+    env = gym.make(R.ENV_ID, dynamics="damped:joint_damping=40,angular_drag=0.05")
+    model = env.unwrapped.physics.model
+    hinges = [model.joint(f"{j}_0").dofadr[0] for j in ("shoulder_x", "shoulder_y", "elbow_x", "elbow_y")]
+    assert model.dof_damping[hinges].tolist() == [40.0] * 4 and env.unwrapped.physics.dynamics.angular_drag == 0.05
+    assert R.make_dynamics("damped:speed_bound=body,hand_in_mass=1").speed_bound == "body"
+    for bad, why in (("bouncy", "one of"), ("damped:damping=3", "not field=value"),
+                     ("damped:joint_damping=-1", "bad value"), ("damped:speed_bound=joint", "bad value"),
+                     ("damped:hand_in_mass=yes", "bad value")):
+        with pytest.raises(ValueError, match=why):
+            gym.make(R.ENV_ID, dynamics=bad)
