@@ -511,8 +511,8 @@ class ArmPhysics:
     def _advance_one_arm(self, ticks: int, before_tick: Callable[[], None] | None) -> np.ndarray:
         """:meth:`advance` for one arm with the hinge bound and no drag: the same in Python floats.
 
-        Each numpy call's fixed cost (about 0.5 us) is a quarter of a tick, and
-        the clamp rarely binds; ``benchmarks/bench_env.py`` times both paths.
+        A numpy call's fixed cost is a large share of a one-arm tick, and the
+        clamp rarely binds; ``benchmarks/bench_env.py`` times both paths.
         """
         m, d, gap = self.model, self.data, self._gap
         integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
@@ -1031,7 +1031,7 @@ class ReacherEnv(gym.Env):
         height: int = 480,
     ) -> None:
         _check_render(render_mode, width, height)
-        # No limit of its own: gym.make's TimeLimit is the one mechanism (issue: two limits disagreed).
+        # No limit of its own: gym.make's TimeLimit is the one mechanism, so two limits cannot disagree.
         self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq, gravity, None, dynamics)
         self.render_mode = render_mode
         self._render_size = (height, width)

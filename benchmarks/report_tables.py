@@ -89,9 +89,9 @@ class Row:
         return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
 
 
-# The one-arm default's schedule before this one (15 updates of batch 128 every 10 steps): the runs of that time
-# trained with it, as twenty arms and the `ddpg` preset still do.
-PREVIOUS_SCHEDULE = agent.PREVIOUS_SCHEDULE
+# 15 updates of batch 128 every 10 steps: the one-arm default's rows before "5 of 256" trained with it, as twenty
+# arms and the `ddpg` preset do.
+SCHEDULE_15X128 = agent.SCHEDULE_15X128
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
@@ -106,21 +106,21 @@ SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_k
 # The previous default (twin critics, the previous schedule), seeds 0-13: its twin-critic probe on the AMD EPYC of
 # earlier sessions (seeds 10, 2, 1, 9, 0, 3-7, in that order), then seeds 8 and 11-13 on an Intel Xeon.
 PREVIOUS_1ARM = Row("previous default (15 updates of batch 128 every 10 steps)",
-                    run_keys("tuning", 1, "_twin", list(range(14))), fields=PREVIOUS_SCHEDULE)
+                    run_keys("tuning", 1, "_twin", list(range(14))), fields=SCHEDULE_15X128)
 # The default before twin critics, seeds 0-13 (AMD EPYC); seeds 2 and 4 ran first as a probe under another key.
 ONE_CRITIC_1ARM = Row("previous default without twin critics",
                       run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])
                       + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]),
-                      fields=dict(PREVIOUS_SCHEDULE, twin_critics=False))
+                      fields=dict(SCHEDULE_15X128, twin_critics=False))
 # The previous default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
     ONE_CRITIC_1ARM.seeds(*range(5)),
     Row("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5))),
-        fields=dict(PREVIOUS_SCHEDULE, relabel_achieved=0.0)),
+        fields=dict(SCHEDULE_15X128, relabel_achieved=0.0)),
     Row("without either", run_keys("tuning", 1, "_achieved0", list(range(5))),
-        fields=dict(PREVIOUS_SCHEDULE, twin_critics=False, relabel_achieved=0.0)),
+        fields=dict(SCHEDULE_15X128, twin_critics=False, relabel_achieved=0.0)),
     Row("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5))),
-        fields=dict(PREVIOUS_SCHEDULE, relabel_share=0.0, relabel_achieved=0.0)),
+        fields=dict(SCHEDULE_15X128, relabel_share=0.0, relabel_achieved=0.0)),
     Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
 ]
 # Twenty arms: the default (TD3's three tricks, the previous schedule); it ran first as a probe, its settings by --set.
@@ -128,7 +128,7 @@ FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "
 ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
                        arms=20, fields=TD3_OFF)]
 TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
-               fields=dict(PREVIOUS_SCHEDULE, target_noise=0.2, policy_delay=2))
+               fields=dict(SCHEDULE_15X128, target_noise=0.2, policy_delay=2))
 # The frozen default, run once on seeds that chose nothing (tuning used seeds 0-13 only): the headline's runs.
 TUNING_SEEDS = range(14)
 """The seeds every config was chosen on."""
@@ -689,7 +689,7 @@ def schedules_text(data: dict) -> str:
     """Section 5's paragraph on the schedule: the default's against the previous one's, on one machine."""
     new, old = _runs(data, DEFAULT_1ARM), _runs(data, PREVIOUS_1ARM.seeds(*range(5)))
     machine = _machine(new)
-    c, p = agent.DDPGConfig(), agent.DDPGConfig(**PREVIOUS_SCHEDULE)
+    c, p = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_15X128)
     sn, so = summarise(new), summarise(old)
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     ratio = budget["15 updates of batch 128 every 10 steps"]["seconds"] / budget["the default"]["seconds"]

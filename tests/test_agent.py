@@ -209,7 +209,7 @@ def test_preset_for_arms():
     assert one.twin_critics and one.target_noise == 0 and one.policy_delay == 1
     assert (one.learn_updates, one.batch_size) == (5, 256) and (cfg.learn_updates, cfg.batch_size) == (15, 128)
     assert cfg.twin_critics and cfg.target_noise == 0.2 and cfg.policy_delay == 2
-    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.PREVIOUS_SCHEDULE, **A.MANY_ARMS_TD3)
+    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.SCHEDULE_15X128, **A.MANY_ARMS_TD3)
     # The ddpg preset keeps every addition off, for any number of arms.
     assert A.DDPGConfig.for_arms(20, "ddpg") == A.DDPGConfig.for_arms(1, "ddpg", buffer_size=1_000_000)
     assert A.DDPGConfig.for_arms(20, twin_critics=False).twin_critics is False  # overrides come last
