@@ -652,3 +652,96 @@ def test_evaluate_scores_a_policy_with_a_known_result():
         expected.append(total)
     assert scores.shape == (3,) and np.array_equal(scores, expected)
     assert scores.mean() > 0.5 * 300 * reacher_env.MAX_STEP_REWARD  # it tracks the goal: far from zero
+
+
+# --- behaviour on stub envs -----------------------------------------------------------
+class PayingEnv(gym.Env):
+    """One step an episode, paying ``pay``: the trailing mean is known episode by episode."""
+
+    observation_space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def __init__(self, pays: list[float]) -> None:
+        self.pays, self.episode = pays, -1
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.episode += 1
+        return np.zeros(3, np.float32), {}
+
+    def step(self, action):
+        return np.ones(3, np.float32), float(self.pays[self.episode]), True, False, {}
+
+
+STILL = DDPG(warmup=10**9, buffer_size=1_000, batch_size=8, actor_units=(8, 8), critic_units=(8, 8))
+"""An agent that never learns (its warmup is never over): train's bookkeeping alone."""
+
+
+def test_train_stops_at_the_solving_episode_and_keeps_its_weights(tmp_path):
+    pays = [0.0] * 20 + [40.0] * 200  # the trailing mean reaches 30 when 80 of the last 100 pay 40: episode 100
+    agent = A.Agent(3, 2, STILL)
+    result = A.train(PayingEnv(pays), agent, n_episodes=200, checkpoint_dir=tmp_path, progress=False)
+    assert result.solved_episode == 100 == len(result.scores) and result.means[-1] == pytest.approx(32.0)
+    assert result.solved_time == result.wall_time and result.checkpoint_episode == 100
+    assert A.solved_at(result.scores[:99]) is None and (tmp_path / "checkpoint_actor.pth").exists()
+    never = A.train(PayingEnv([29.99] * 150), A.Agent(3, 2, STILL),
+                    n_episodes=150, checkpoint_dir=None, progress=False)
+    assert never.solved_episode is None and len(never.scores) == 150  # just short of the bar, never solved
+    on = A.train(PayingEnv(pays), A.Agent(3, 2, STILL),
+                 n_episodes=120, checkpoint_dir=None, progress=False, stop_when_solved=False)
+    assert on.solved_episode == 100 and len(on.scores) == 120
+
+
+class StaggeredArms(gym.vector.VectorEnv):
+    """N arms; arm i's episode ends (truncated) after i + 1 steps, paying 1 a step; next-step autoreset."""
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
+
+    def __init__(self, n: int) -> None:
+        self.num_envs = n
+        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (2,), np.float32)
+        self.single_action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, n)
+        self.t = np.zeros(n, dtype=int)
+
+    def reset(self, *, seed=None, options=None):
+        self.t[:] = 0
+        return self._obs(), {}
+
+    def _obs(self):
+        return np.stack([np.arange(self.num_envs), self.t], axis=1).astype(np.float32)
+
+    def step(self, actions):
+        ended = self.t >= np.arange(1, self.num_envs + 1)  # ended last step: this step resets them
+        self.t = np.where(ended, 0, self.t + 1)
+        rewards = np.where(ended, 0.0, 1.0)
+        truncated = ~ended & (self.t == np.arange(1, self.num_envs + 1))
+        return self._obs(), rewards, np.zeros(self.num_envs, bool), truncated, {}
+
+
+def test_rollout_counts_each_arm_until_its_own_end_and_passes_on_only_live_arms():
+    seen = []
+    totals = A.rollout(StaggeredArms(3), lambda s: np.zeros((len(s), 1)), seed=0,
+                       on_step=lambda s, a, r, s2, d: seen.append((s[:, 0].tolist(), r.tolist(), s2[:, 1].tolist())))
+    assert totals.tolist() == [1.0, 2.0, 3.0]  # arm i pays for its i + 1 steps, none after its end
+    assert [arms for arms, _, _ in seen] == [[0, 1, 2], [1, 2], [2]]  # an arm that ended is passed on no more
+    assert seen[-1][2] == [3.0]  # the last transition's next state is the arm's own, not a reset's
+
+
+def test_step_gives_every_network_the_observations_running_statistics():
+    rng = np.random.default_rng(0)
+    cfg = DDPG(warmup=64, batch_size=32, learn_every=1, learn_updates=1, actor_units=(8, 8), critic_units=(8, 8))
+    agent = A.Agent(33, 4, cfg)
+    seen = []
+    for _ in range(80):
+        s, s2 = rng.normal(3.0, 2.0, 33), rng.normal(3.0, 2.0, 33)
+        s2[5] = 7.0  # a constant feature: its std is floored, not 0
+        agent.step(s, rng.uniform(-1, 1, 4), 0.0, s2, False)
+        seen.append(s2)
+    seen = np.array(seen)
+    std = np.maximum(seen.std(axis=0), A.OBS_STD_FLOOR)
+    for net in (agent.actor, agent.actor_target, *agent.critics, *agent.critic_targets):
+        np.testing.assert_allclose(net.obs_mean.numpy(), seen.mean(axis=0), rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(net.obs_std.numpy(), std, rtol=1e-5, atol=1e-6)
+    assert agent.updates == 80 - 64 + 1 and agent.actor.obs_std[5].item() == pytest.approx(A.OBS_STD_FLOOR)

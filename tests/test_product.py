@@ -25,6 +25,7 @@ REPORT = (ROOT / "Report.md").read_text()
 
 
 @pytest.mark.slow
+@pytest.mark.audit
 def test_committed_actor_solves_unseen_seeds():
     """checkpoint_actor.pth, loaded with weights_only=True into a fresh Actor, averages >= 30."""
     units = NOTEBOOK_RUN["config"]["actor_units"]
@@ -38,6 +39,7 @@ def test_committed_actor_solves_unseen_seeds():
     assert scores.mean() >= 30.0, scores.mean()
 
 
+@pytest.mark.audit
 def test_notebook_committed_with_outputs_of_a_full_run():
     nb = json.loads((ROOT / "Continuous_Control.ipynb").read_text())
     code = [c for c in nb["cells"] if c["cell_type"] == "code"]
@@ -51,6 +53,7 @@ def test_notebook_committed_with_outputs_of_a_full_run():
     assert A.solved_at(NOTEBOOK_RUN["scores"]) == NOTEBOOK_RUN["solved_episode"]
 
 
+@pytest.mark.audit
 def test_report_blocks_are_what_the_script_makes_now():
     """Every table and every paragraph with figures in Report.md is what report_tables.py writes from results.json."""
     generated = rt.blocks(RESULTS)
@@ -93,6 +96,7 @@ ENV_DEFAULTS = {"hand_obs": "shoulder", "goal_size": reacher_env.GOAL_SIZE, "goa
 """The env settings reproduce_report's probes change, as a run that changed none trained with."""
 
 
+@pytest.mark.audit
 def test_every_report_row_ran_the_config_it_names():
     """Each run a report row quotes trained with the config the row names, field by field as the run recorded it.
 
@@ -119,6 +123,7 @@ def test_every_report_row_ran_the_config_it_names():
         "the notebook's recorded run is of another config than today's default: rerun it"
 
 
+@pytest.mark.audit
 def test_every_course_recipe_run_ran_its_recipe():
     """Section 5's course rows: each run trained the recipe its variant names, on the arms and dynamics it names."""
     import sweep
@@ -148,6 +153,7 @@ EVAL_BUDGETS = {1: 200, 20: 150}
 """The episodes each evaluation run was given, by arms."""
 
 
+@pytest.mark.audit
 def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
     """The headline's evaluation runs: every listed seed, none used by a row the choice rested on, one CPU each."""
     import sweep
@@ -176,6 +182,7 @@ def test_aggregates_order_an_unsolved_run_after_every_solved_one():
     assert "> budget" in rt.interval_text(half_unsolved["median_ci"])
 
 
+@pytest.mark.audit
 def test_budget_records_timed_todays_variants():
     """bench_budget's records: today's default and its VARIANTS, and the updates it counted of each."""
     import bench_budget
@@ -195,6 +202,7 @@ def test_budget_records_timed_todays_variants():
             assert row["seconds"] == min(row["seconds_all"]) and len(row["seconds_all"]) == entry["rounds"]
 
 
+@pytest.mark.audit
 def test_goal_speed_diagnostic_scored_the_committed_actor():
     """Appendix D's record is of today's checkpoint: its mean is the notebook's evaluation, on the same seeds."""
     record = RESULTS["by_goal_speed/checkpoint_actor.pth"]
@@ -202,12 +210,14 @@ def test_goal_speed_diagnostic_scored_the_committed_actor():
     assert record["mean"] == NOTEBOOK_RUN["eval_mean"], "rerun benchmarks/score_by_goal.py checkpoint_actor.pth"
 
 
+@pytest.mark.audit
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     assert len(main) <= 12_000, len(main)
     assert not re.search(r"\b[A-Z][A-Z_]{5,}\b(?!`)", REPORT.replace("README", "")), "a placeholder is left"
 
 
+@pytest.mark.audit
 def test_results_entries_carry_their_provenance():
     for key, entry in RESULTS.items():
         if key == "archive":
