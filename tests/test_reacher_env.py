@@ -629,3 +629,35 @@ def test_a_dynamics_spec_changes_the_named_fields_of_an_entry_and_bad_ones_say_w
                      ("damped:hand_in_mass=yes", "bad value")):
         with pytest.raises(ValueError, match=why):
             gym.make(R.ENV_ID, dynamics=bad)
+
+
+def capsule_inertia(mass: float, radius: float, cylinder: float) -> tuple[float, float]:
+    """A uniform capsule's moments about its centre (about its axis, across it), as PhysX derives a collider's."""
+    v_cyl, v_caps = math.pi * radius**2 * cylinder, 4 / 3 * math.pi * radius**3
+    m_cyl, m_caps = mass * v_cyl / (v_cyl + v_caps), mass * v_caps / (v_cyl + v_caps)
+    axial = m_cyl * radius**2 / 2 + m_caps * 2 * radius**2 / 5
+    across = m_cyl * (cylinder**2 / 12 + radius**2 / 4) \
+        + m_caps * (2 * radius**2 / 5 + cylinder**2 / 4 + 3 * cylinder * radius / 8)
+    return axial, across
+
+
+def test_segments_have_the_inertia_unity_derives_from_their_colliders():
+    r, cylinder = R.SEGMENT_RADIUS, R.SEGMENT_LENGTH - 2 * R.SEGMENT_RADIUS
+    axial, across = capsule_inertia(1.0, r, cylinder)
+    for dynamics in R.DYNAMICS:
+        m = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS[dynamics]).model
+        upper = m.body("upper_arm_0").id
+        np.testing.assert_allclose(m.body_inertia[upper], [across, across, axial], rtol=1e-6)
+    # Unity's lower segment: its capsule and the hand's sphere share the mass of 1 by volume.
+    m = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS["unity"]).model
+    lower = m.body("lower_arm_0").id
+    v_caps = math.pi * r**2 * cylinder + 4 / 3 * math.pi * r**3
+    v_hand = 4 / 3 * math.pi * R.HAND_RADIUS**3
+    m_hand = v_hand / (v_caps + v_hand)
+    a, c = capsule_inertia(1.0 - m_hand, r, cylinder)
+    d = R.HAND_DEPTH - R.LOWER_ARM_CENTRE  # the hand's centre below the capsule's
+    com = -m_hand * d  # the body's centre of mass, from the capsule's centre
+    across = c + (1 - m_hand) * com**2 + 2 / 5 * m_hand * R.HAND_RADIUS**2 + m_hand * (d + com) ** 2
+    axial = a + 2 / 5 * m_hand * R.HAND_RADIUS**2
+    np.testing.assert_allclose(m.body_ipos[lower][2], com - (R.LOWER_ARM_CENTRE - R.ELBOW_DEPTH), rtol=1e-5)
+    np.testing.assert_allclose(m.body_inertia[lower], [across, across, axial], rtol=1e-5)
