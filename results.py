@@ -3,8 +3,9 @@
 Every entry of the results file (``results.json``) carries its provenance: the
 command that made it, the git commit (``+dirty`` when tracked files had
 changes), the date and the machine; :func:`save_result` refuses an entry
-without them. ``benchmarks/report_tables.py`` turns the file into Report.md's
-tables.
+without them. A training run's entry is built by one function,
+:func:`run_entry`, for the notebook and every benchmark alike.
+``benchmarks/report_tables.py`` turns the file into Report.md's tables.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from agent import SOLVED_SCORE, TrainResult, atomic_write
+from agent import SOLVED_SCORE, DDPGConfig, TrainResult, atomic_write
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
 PROVENANCE = ("command", "commit", "date", "machine")
@@ -132,6 +133,45 @@ def save_result(path: str | os.PathLike, key: str, entry: dict[str, Any]) -> Non
         data[key] = entry
         text = json.dumps(data, indent=1, sort_keys=True) + "\n"
         atomic_write(path, lambda f: f.write(text.encode()))
+
+
+EVAL_WEIGHTS = ("final", "checkpoint")
+"""Which weights a run's greedy evaluation scored: the agent's at the end of training, or the checkpoint's."""
+
+
+def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, budget: int, dynamics: str,
+              command: str, evaluation: np.ndarray | None = None, eval_weights: str | None = None,
+              eval_seed: int | None = None, **extra: Any) -> dict[str, Any]:
+    """The results entry of one training run: what every reader may rely on, then ``extra``.
+
+    Args:
+        result: What :func:`agent.train` returned.
+        config: The config it trained with.
+        seed: The run's seed.
+        arms: Arms it trained (1, or N of a vector env).
+        budget: The most episodes it was given.
+        dynamics: The env's ``dynamics`` (``reacher_env.DYNAMICS`` or a probe's spec).
+        command: How to repeat it.
+        evaluation: Greedy scores (no noise) over unseen episodes, (E,); ``eval_mean`` and ``eval_std`` in the
+            entry. Needs ``eval_weights`` and ``eval_seed``.
+        eval_weights: Which weights ``evaluation`` scored: one of :data:`EVAL_WEIGHTS`.
+        eval_seed: Reset seed of the first evaluation episode.
+        **extra: Fields of the run's own (a probe's settings, a preset's name).
+
+    Raises:
+        ValueError: an evaluation without its weights or seed, or weights not in :data:`EVAL_WEIGHTS`.
+    """
+    import dataclasses
+
+    entry: dict[str, Any] = {"seed": seed, "arms": arms, "budget": budget, "dynamics": dynamics,
+                             **result.to_entry(), "config": dataclasses.asdict(config)}
+    if evaluation is not None:
+        if eval_weights not in EVAL_WEIGHTS or eval_seed is None:
+            raise ValueError(f"an evaluation needs eval_weights (one of {EVAL_WEIGHTS}) and eval_seed, got "
+                             f"{eval_weights!r} and {eval_seed!r}")
+        entry.update(eval_mean=round(float(np.mean(evaluation)), 2), eval_std=round(float(np.std(evaluation)), 2),
+                     eval_episodes=len(evaluation), eval_seed=eval_seed, eval_weights=eval_weights)
+    return {**entry, **extra, **provenance(command)}
 
 
 OUTPUTS = ("results.json", "*.pth", "*.png", "*.gif")

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import dataclasses
 import functools
 import os
 import signal
@@ -30,6 +29,8 @@ import reacher_env
 import results
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EVAL_SEED = 10_000
+"""Reset seed of the first greedy evaluation episode (the notebook's)."""
 
 
 class InputActionCritic(model.Critic):
@@ -144,14 +145,13 @@ def main() -> None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
             os.makedirs(checkpoint_dir, exist_ok=True)
         result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
-        evaluation = A.evaluate(make_env(20, args.dynamics), agent, n_episodes=100, seed=10_000)  # quick
-        entry = {
-            "seed": seed, "arms": args.arms, "budget": args.episodes, "dynamics": args.dynamics, **result.to_entry(),
-            "eval_mean": round(float(evaluation.mean()), 2), "eval_std": round(float(evaluation.std()), 2),
-            "preset": args.preset, "overrides": overrides, "config": dataclasses.asdict(cfg),
-            "critic": args.critic, "layer_norm": args.layer_norm, "final_init": final_init,
-            **results.provenance(" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]])),
-        }
+        evaluation = A.evaluate(make_env(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)  # quick
+        entry = results.run_entry(
+            result, cfg, seed=seed, arms=args.arms, budget=args.episodes, dynamics=args.dynamics,
+            command=" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
+            evaluation=evaluation, eval_weights="final", eval_seed=EVAL_SEED,
+            preset=args.preset, overrides=overrides, critic=args.critic, layer_norm=args.layer_norm,
+            final_init=final_init)
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "

@@ -238,7 +238,7 @@ def course_table(data: dict) -> str:
         cells = [", ".join(f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for e in runs)
                  for a in COURSE_AT]
         solved = [str(e["solved_episode"]) for e in runs if e["solved_episode"] is not None]
-        within = max(e["config_episodes"] for e in runs)
+        within = max(e["budget"] for e in runs)
         outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
         lines.append(f"| {row.name} | {row.arms} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
     page = " | ".join(BENCHMARK_PAGE["at"][a] for a in COURSE_AT)
@@ -299,7 +299,7 @@ def sweep_table(data: dict, rows: list[Row]) -> str:
             continue
         s = summarise(entries)
         row = summary_row(name, s)
-        budgets = sorted({e["config_episodes"] for e in entries})
+        budgets = sorted({e["budget"] for e in entries})
         budget = f"{budgets[0]}" if len(budgets) == 1 else f"{budgets[0]}-{budgets[-1]}"
         lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({budget}) | ", 1) + f" {machines_text(entries)} |")
     return "\n".join(lines)
@@ -374,7 +374,7 @@ def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150
             if e["solved_episode"] is not None:
                 outcome = f"solved at {e['solved_episode']}"
             elif e.get("stopped"):
-                outcome = f"stopped by hand at {e['episodes_run']} of {e['config_episodes']}"
+                outcome = f"stopped by hand at {e['episodes_run']} of {e['budget']}"
             else:
                 outcome = f"not solved in {e['episodes_run']}"
             lines.append(f"| {name}: `{e['key']}` | {cells} | {outcome} |")
@@ -588,7 +588,7 @@ def _worst(runs: list[dict]) -> str:
         return f"worst {max(e['solved_episode'] for e in runs)}"
     bests = sorted(e["best_mean100"] for e in unsolved)
     reached = f"mean {bests[0]:.2f}" if len(bests) == 1 else f"means {bests[0]:.2f} to {bests[-1]:.2f}"
-    return f"{len(unsolved)} not solved within {unsolved[0]['config_episodes']} (best trailing {reached})"
+    return f"{len(unsolved)} not solved within {unsolved[0]['budget']} (best trailing {reached})"
 
 
 def headline_text(data: dict) -> str:
@@ -777,7 +777,7 @@ def probe_sentence(data: dict) -> str:
     sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
     return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): the original's "
             f"hand columns scored {_span(hand['mean'])}, a still goal {_span(still['mean'])} "
-            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['config_episodes'] for e in still_long)}), "
+            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['budget'] for e in still_long)}), "
             f"against {_span(plain['mean'])} as it is (the original: "
             f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
             f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "

@@ -290,11 +290,12 @@ def main() -> None:
         result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
         env.close()
         trailing = A.trailing_means(result.scores)
-        entry = {"seed": seed, "arms": arms, "budget": args.episodes, "variant": args.variant, **probe,
-                 **result.to_entry(),
-                 "config": dataclasses.asdict(agent.config), "quirks": quirks(args.variant),
-                 "mean_at": {str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n},
-                 **results.provenance(" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]))}
+        entry = results.run_entry(
+            result, agent.config, seed=seed, arms=arms, budget=args.episodes, dynamics=args.dynamics,
+            command=" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]),
+            variant=args.variant, hand_obs=args.hand_obs, goal_size=args.goal_size, goal_speed=args.goal_speed,
+            quirks=quirks(args.variant),
+            mean_at={str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n})
         key = run_key(args.variant, seed, **probe)
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} (ran {len(result.scores)} episodes, "

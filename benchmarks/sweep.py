@@ -89,7 +89,7 @@ def summarise(entries: list[dict]) -> dict:
     minutes = [e["solved_minutes"] if e["solved_minutes"] is not None else math.inf for e in entries]
     return {
         "runs": len(entries), "solved": sum(e["solved_episode"] is not None for e in entries),
-        "budget": max(e["config_episodes"] for e in entries) if entries else 0,
+        "budget": max(e["budget"] for e in entries) if entries else 0,
         "median_episodes": _median(episodes), "worst_episodes": max(episodes, default=math.nan),
         "median_minutes": _median(minutes), "eval_mean": float(np.mean([e["eval_mean"] for e in entries])),
         "train_minutes": float(sum(e["wall_minutes"] for e in entries)),
@@ -179,9 +179,7 @@ def load_entries(data: dict, keys: list[str]) -> list[dict]:
         entry = find_entry(data, key)
         if entry is None:
             raise KeyError(f"no run recorded under {key!r}")
-        entry = dict(entry, key=key)
-        entry["config_episodes"] = _budget(entry)
-        entries.append(entry)
+        entries.append(dict(entry, key=key))
     return entries
 
 
@@ -198,14 +196,6 @@ def throughput(entries: list[dict], elapsed: float, jobs: int) -> dict:
     return {"jobs": jobs, "elapsed_hours": round(elapsed / 3600, 4), "seed_hours": round(seed_hours, 4),
             "episodes": episodes, "seed_hours_per_hour": round(seed_hours * 3600 / elapsed, 3),
             "episodes_per_hour": round(episodes * 3600 / elapsed, 1)}
-
-
-def _budget(entry: dict) -> int:
-    """The episode budget of a run: recorded, or read from its command (300: bench_solve's and the notebook's)."""
-    if "budget" in entry:
-        return int(entry["budget"])
-    words = entry.get("command", "").split()
-    return int(words[words.index("--episodes") + 1]) if "--episodes" in words else 300
 
 
 def plot(entries: list[dict], path: str, title: str) -> None:

@@ -110,11 +110,11 @@ def test_every_report_row_ran_the_config_it_names():
         assert entries, row.name
         for e in entries:
             assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
-            assert e.get("arms", row.arms) == row.arms, e["key"]
-            assert e.get("dynamics", "damped") == row.dynamics, e["key"]  # runs before the option had today's
-            assert {k: e.get(k, v) for k, v in ENV_DEFAULTS.items()} == {**ENV_DEFAULTS, **row.probe}, e["key"]
-            assert e.get("critic", "paper") == "paper" and not e.get("layer_norm", False), e["key"]
-            assert e.get("final_init", 3e-3) == 3e-3, e["key"]
+            assert e["arms"] == row.arms and e["dynamics"] == row.dynamics, e["key"]
+            if e["key"].startswith("reproduce/"):
+                assert {k: e[k] for k in ENV_DEFAULTS} == {**ENV_DEFAULTS, **row.probe}, e["key"]
+            else:
+                assert e["critic"] == "paper" and not e["layer_norm"] and e["final_init"] == 3e-3, e["key"]
     for row in (rt.EVAL_1ARM, rt.EVAL_20ARM, rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's: today's defaults
         assert row.preset == "default" and not row.fields, row.name
         assert all(not e["stopped"] for e in sweep.load_entries(RESULTS, row.keys)), row.name
@@ -165,7 +165,7 @@ def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
         entries = sweep.load_entries(RESULTS, row.keys)
         assert sorted(e["seed"] for e in entries) == list(rt.EVAL_SEEDS[arms]), row.name
         assert not tuned & set(rt.EVAL_SEEDS[arms]), row.name
-        assert all(e["config_episodes"] == EVAL_BUDGETS[arms] and not e["stopped"] for e in entries), row.name
+        assert all(e["budget"] == EVAL_BUDGETS[arms] and not e["stopped"] for e in entries), row.name
         assert len({e["machine"] for e in entries}) == 1, f"{row.name}: minutes compare within one machine"
         assert all(e["key"].startswith("eval/") for e in entries)
 

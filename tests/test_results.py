@@ -8,6 +8,7 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sweep
 
@@ -53,7 +54,7 @@ def test_train_result_entry_is_plain_json():
 
 def run(seed, solved, minutes=None):
     return {"seed": seed, "solved_episode": solved, "solved_minutes": minutes, "eval_mean": 30.0 + seed,
-            "wall_minutes": 10.0, "config_episodes": 200}
+            "wall_minutes": 10.0, "budget": 200}
 
 
 def test_sweep_counts_an_unsolved_run_as_beyond_the_budget():
@@ -320,3 +321,31 @@ def test_the_vector_reproduction_reports_each_arms_time_limit_as_terminal():
         assert not terminated.any() and not truncated.any()
     _, _, terminated, truncated, _ = envs.step(np.zeros((3, 4), np.float32))
     assert terminated.all() and not truncated.any()
+
+
+def test_run_entry_is_the_one_writer_of_a_runs_record():
+    result = A.TrainResult(scores=[1.0, 2.0], means=[1.0, 1.5], times=[1.0, 2.0], wall_time=2.0)
+    cfg = A.DDPGConfig(seed=3)
+    entry = results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="python x.py",
+                              evaluation=np.array([30.0, 32.0]), eval_weights="final", eval_seed=10_000, preset="ddpg")
+    assert (entry["seed"], entry["arms"], entry["budget"], entry["dynamics"], entry["preset"]) == (3, 1, 200, "damped",
+                                                                                                "ddpg")
+    assert entry["config"]["seed"] == 3 and entry["scores"] == [1.0, 2.0] and entry["command"] == "python x.py"
+    assert (entry["eval_mean"], entry["eval_std"], entry["eval_episodes"], entry["eval_weights"]) == (31.0, 1.0, 2,
+                                                                                                    "final")
+    assert all(entry[name] for name in results.PROVENANCE)
+    json.dumps(entry)  # plain JSON
+    with pytest.raises(ValueError, match="eval_weights"):
+        results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="x",
+                          evaluation=np.array([1.0]), eval_weights="best", eval_seed=0)
+    no_eval = results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="x")
+    assert "eval_mean" not in no_eval and "eval_weights" not in no_eval
+
+
+@pytest.mark.audit
+def test_every_greedy_evaluation_names_the_weights_it_scored():
+    data = json.loads((ROOT / "results.json").read_text())
+    evaluated = {k: e for k, e in data.items() if isinstance(e, dict) and "eval_mean" in e}
+    assert evaluated and all(e["eval_weights"] in results.EVAL_WEIGHTS for e in evaluated.values())
+    assert evaluated["notebook"]["eval_weights"] == "checkpoint"
+    assert all(e["eval_weights"] == "final" for k, e in evaluated.items() if "bench_solve" in e["command"])
