@@ -202,9 +202,8 @@ ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 
 # The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
-COURSE_VARIANTS = {"benchmark": "the Benchmark Implementation, per-arm Gaussian noise",
-                   "benchmark_template_noise": "the Benchmark Implementation, the template's noise",
-                   "template": "the template as written, one arm"}
+COURSE_VARIANTS = {"benchmark": "benchmark, Gaussian noise", "benchmark_template_noise": "benchmark, template's noise",
+                   "template": "template, one arm"}
 """The course recipes the report shows, by ``reproduce_report`` variant, in its order."""
 COURSE_AT = (25, 50, 75, 100)
 """The episodes at which section 5's table gives each course run's episode score."""
@@ -242,8 +241,55 @@ def course_table(data: dict) -> str:
         outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
         lines.append(f"| {row.name} | {row.arms} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
     page = " | ".join(BENCHMARK_PAGE["at"][a] for a in COURSE_AT)
-    lines.append(f"| the Benchmark Implementation, published (Unity) | 20 | one run | {page} "
+    lines.append(f"| benchmark, published (Unity) | 20 | one run | {page} "
                  f"| {BENCHMARK_PAGE['solved']} |")
+    return "\n".join(lines)
+
+
+PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": "Unity's arm with hinge damping 20 and armature 1",
+                  "damped:joint_damping=40": "the damped arm with hinge damping 40"}
+"""The dynamics probed between the damped arm and Unity's (issue: does the benchmark recipe learn on any?),
+chosen because random play on them fits the public figures; with their names in the report."""
+PHYSICS_NAMES = {"unity:joint_damping=20,joint_armature=1": "unity_damping20", "damped:joint_damping=40": "damping40"}
+"""Each probe's short name in figure names."""
+PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
+"""The rule, stated before the probes ran: a dynamics becomes the default if (a) the benchmark recipe scores at
+least 30 in an episode by episode 100 on most seeds, (b) random play fits the public ten, and (c) the
+controller scores at least 37."""
+
+
+def physics_rows(data: dict) -> list[dict]:
+    """Each dynamics the benchmark recipe ran on, against the rule's three criteria (section 5's decision)."""
+    rows = []
+    for dynamics in [*reacher_env.DYNAMICS, *PHYSICS_PROBES]:
+        keys = sorted(k for k in data if k.startswith(f"reproduce/benchmark/{dynamics}/"))
+        if not keys:
+            continue
+        runs = load_entries(data, keys)
+        reached = sum(max(e["scores"][:PHYSICS_RULE_EPISODE]) >= PHYSICS_RULE_SCORE for e in runs)
+        random = data.get(f"random_play/{dynamics}")
+        probe = data.get(f"dynamics/{dynamics}")
+        controller = probe["policies"]["controller"]["mean"] if probe else None
+        a = reached > len(runs) / 2
+        b = bool(random and random["fit"]["1"]["fits"])
+        c = controller is not None and controller >= PHYSICS_RULE_CONTROLLER
+        rows.append({"dynamics": dynamics, "name": PHYSICS_PROBES.get(dynamics, dynamics), "runs": runs,
+                     "reached": reached, "random": random, "controller": controller, "a": a, "b": b, "c": c,
+                     "best100": max(max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs)})
+    return rows
+
+
+def physics_rule_table(data: dict) -> str:
+    """Section 5's decision: per dynamics, the benchmark recipe by episode 100, random play's fit, the controller."""
+    lines = [f"| dynamics | benchmark seeds | scoring {PHYSICS_RULE_SCORE:g} by episode {PHYSICS_RULE_EPISODE} "
+             "| best episode by then | random play fits | controller | meets all three |", "|---" * 7 + "|"]
+    for r in physics_rows(data):
+        fit = r["random"]["fit"]["1"] if r["random"] else None
+        fits = f"{'yes' if r['b'] else 'no'} ({fit['p_low']:.2f}, {fit['p_high']:.2f})" if fit else "-"
+        controller = f"{r['controller']:.2f}" if r["controller"] is not None else "-"
+        verdict = "yes" if r["a"] and r["b"] and r["c"] else "no"
+        lines.append(f"| {r['name']} | {_seeds_text(r['runs'])} | {r['reached']} of {len(r['runs'])} "
+                     f"| {r['best100']:.2f} | {fits} | {controller} | {verdict} |")
     return "\n".join(lines)
 
 
@@ -535,6 +581,7 @@ def tables(data: dict) -> dict[str, str]:
         "reproduce_summary": reproduce_summary_table(data),
         "template_probes": template_probe_table(data),
         "course_recipes": course_table(data),
+        "physics_rule": physics_rule_table(data),
         "random_play": random_play_table(data),
     }
 
@@ -1036,6 +1083,16 @@ def figures(data: dict) -> dict[str, str]:
     pub = np.asarray(PUBLIC_RANDOM)
     made = {"public_random_median": f"{np.median(pub):.2f}", "public_random_max": f"{pub.max():.2f}",
             "fit_level": f"{FIT_LEVEL:g}"}
+    made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
+                rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
+    for row in course_rows(data):
+        runs = load_entries(data, row.keys)
+        variant = row.keys[0].split("/")[1]
+        name = f"{variant}_{PHYSICS_NAMES.get(row.dynamics, row.dynamics)}"
+        made[f"{name}_seeds"] = str(len(runs))
+        made[f"{name}_solved"] = str(_solved(runs))
+        made[f"{name}_best"] = f"{max(max(e['scores']) for e in runs):.2f}"
+        made[f"{name}_best_mean"] = f"{max(e['best_mean100'] for e in runs):.2f}"
     for d, e in random.items():
         made[f"random_episodes_{d}"] = str(len(e["scores"]))
         made[f"random_mean_{d}"] = f"{np.mean(e['scores']):.2f}"
