@@ -906,7 +906,90 @@ def _check_render(render_mode: str | None, width: int, height: int) -> None:
         if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 1280:
             raise ValueError(f"{name} must be an integer in [16, 1280], got {value!r}")
 
-class ReacherEnv(gym.Env):
+UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
+    ("axes", "y up, left-handed", "z up, right-handed; Unity (x, y, z) is our (x, z, y)"),
+    ("torque axes", "world X and Z", "world x and y (the same two axes)"),
+    ("quaternion order", "x, y, z, w", "w, x, y, z (MuJoCo's)"),
+    ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)", "the hand relative to the shoulder"),
+    ("velocities observed", "each body's centre of mass", "each segment's centre (with the hand in its mass, "
+     "the lower segment's centre of mass lies toward the hand)"),
+    ("speed bound", f"angular drag {ANGULAR_DRAG:g}, each body's angular speed at most {MAX_JOINT_SPEED:g} rad/s",
+     f"hinge damping {JOINT_DAMPING:g}, armature {JOINT_ARMATURE:g}, each hinge's speed at most "
+     f"{MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: as Unity"),
+    ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
+     "none; `dynamics=\"unity\"`: as Unity"),
+    ("joints", "PhysX joints with twist locked", "two hinges per segment (x, then y)"),
+    ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {TICK:g} s tick"),
+    ("contact", "the lower segment and hand can strike the pivot; neighbouring arms of the 20-arm build, 20 apart, "
+     "can touch", f"none (the arms are {ARM_SPACING:g} apart)"),
+    ("goal motion", "a script moves it every tick", "it rides a frictionless turntable spun at the drawn speed"),
+    ("goal wobble", "none in 0.4", "optional `deviation` (later ML-Agents versions)"),
+    ("goal on touch", "a `goalOn` sphere shows", "the goal turns green"),
+)
+"""How this arm differs from the Unity one: (what, Unity ML-Agents 0.4, here), rendered into
+:class:`ReacherEnv`'s docstring and Report.md's appendix B (:func:`differences_table`)."""
+
+
+def differences_table() -> str:
+    """:data:`UNITY_DIFFERENCES` as a Markdown table."""
+    return "\n".join(["| what | Unity ML-Agents 0.4 | here |", "|---|---|---|",
+                      *(f"| {what} | {unity} | {here} |" for what, unity, here in UNITY_DIFFERENCES)])
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmOptions:
+    """The options both envs take, as keywords (``gym.make(ENV_ID, goal_speed=0)``); see ReacherEnv's Arguments."""
+
+    goal_size: float = GOAL_SIZE
+    """Goal diameter in Unity units."""
+    goal_speed: float = GOAL_SPEED
+    """Scale of the goal's angular speed, degrees per tick."""
+    deviation: float = 0.0
+    """Amplitude of the goal's vertical wobble (0 in the original)."""
+    deviation_freq: float = 0.0
+    """Wobbles per revolution of the goal."""
+    gravity: float = GRAVITY
+    """Acceleration along world z, units/s^2."""
+    dynamics: str = DEFAULT_DYNAMICS
+    """A key of :data:`DYNAMICS`, or a probe between them (:func:`make_dynamics`)."""
+    render_mode: str | None = None
+    """None, ``"rgb_array"`` or ``"human"``."""
+    width: int = 480
+    """Width of rendered frames, pixels."""
+    height: int = 480
+    """Height of rendered frames, pixels."""
+
+
+class _ArmsEnv:
+    """What the one-arm and the N-arm env share: the task of N arms built from :class:`ArmOptions`, and drawing."""
+
+    def _build(self, num_arms: int, max_episode_steps: int | None, options: dict[str, Any]) -> None:
+        unknown = sorted(set(options) - {f.name for f in dataclasses.fields(ArmOptions)})
+        if unknown:
+            raise TypeError(f"unknown option(s) {unknown}; the env takes "
+                            f"{[f.name for f in dataclasses.fields(ArmOptions)]}")
+        o = ArmOptions(**options)
+        _check_render(o.render_mode, o.width, o.height)
+        self.task = ReacherTask(num_arms, o.goal_size, o.goal_speed, o.deviation, o.deviation_freq, o.gravity,
+                                max_episode_steps, o.dynamics)
+        self.render_mode = o.render_mode
+        self._render_size = (o.height, o.width)
+
+    @property
+    def physics(self) -> ArmPhysics:
+        """The MuJoCo model and data behind this env."""
+        return self.task.physics
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame (height, width, 3) uint8 with rgb_array; with human, the window is updated (None)."""
+        return self.physics.show(self.render_mode, *self._render_size)
+
+    def close(self, **kwargs: Any) -> None:
+        """Free the renderer."""
+        self.physics.close()
+
+
+class ReacherEnv(_ArmsEnv, gym.Env):
     """One double-jointed arm that must keep its hand in a moving goal.
 
     ## Description
@@ -991,25 +1074,7 @@ class ReacherEnv(gym.Env):
     otherwise (``gym.make(ENV_ID, max_episode_steps=1500)``). Built directly,
     ``ReacherEnv()`` never truncates, as Gymnasium's MuJoCo envs.
     ## Differences from the original
-    | what          | Unity ML-Agents 0.4                 | here                                  |
-    |---------------|-------------------------------------|---------------------------------------|
-    | axes          | y up, left-handed                   | z up, right-handed; Unity (x, y, z)   |
-    |               |                                     | is our (x, z, y)                      |
-    | torque axes   | world X and Z                       | world x and y (the same two axes)     |
-    | quaternions   | x, y, z, w                          | w, x, y, z (MuJoCo's order)           |
-    | obs 29-31     | hand in the lower arm's frame,      | hand relative to the shoulder, in     |
-    |               | always (0, 1, 0)                    | world axes                            |
-    | speed bound   | angular drag 0.05; each body's      | hinge damping 20 and armature 1;      |
-    |               | angular speed <= 7 rad/s            | each hinge's speed <= 7 rad/s         |
-    |               |                                     | (``dynamics="unity"``: as Unity)      |
-    | hand's mass   | its sphere shares the lower         | none (``dynamics="unity"``: as Unity) |
-    |               | segment's mass by volume            |                                       |
-    | joints        | PhysX joints, twist locked          | two hinges per segment (x, then y)    |
-    | integrator    | PhysX                               | MuJoCo Euler (damping implicit)       |
-    | goal motion   | script moves the goal every tick    | goal on a frictionless turntable      |
-    |               |                                     | spun at the drawn speed               |
-    | goal wobble   | none in 0.4                         | optional ``deviation`` (later         |
-    |               |                                     | ML-Agents versions)                   |
+    {differences}
 
     By default, hinge damping 20 stands in for the drag and keeps the arm
     from swinging freely. Report.md measures random play, a hand-written
@@ -1018,31 +1083,12 @@ class ReacherEnv(gym.Env):
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": int(1 / (TICK * TICKS_PER_STEP))}
 
-    def __init__(
-        self,
-        goal_size: float = GOAL_SIZE,
-        goal_speed: float = GOAL_SPEED,
-        deviation: float = 0.0,
-        deviation_freq: float = 0.0,
-        gravity: float = GRAVITY,
-        dynamics: str = DEFAULT_DYNAMICS,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-    ) -> None:
-        _check_render(render_mode, width, height)
+    def __init__(self, **options: Any) -> None:
         # No limit of its own: gym.make's TimeLimit is the one mechanism, so two limits cannot disagree.
-        self.task = ReacherTask(1, goal_size, goal_speed, deviation, deviation_freq, gravity, None, dynamics)
-        self.render_mode = render_mode
-        self._render_size = (height, width)
+        self._build(1, None, options)
         self.action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
         self._started = False
-
-    @property
-    def physics(self) -> ArmPhysics:
-        """The MuJoCo model and data behind this env."""
-        return self.task.physics
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         """Hang the arm straight down, draw a new goal; return the observation (33,) and ``{}``."""
@@ -1063,16 +1109,12 @@ class ReacherEnv(gym.Env):
             self.render()
         return obs[0], float(rewards[0]), False, truncated, {}
 
-    def render(self) -> np.ndarray | None:
-        """An RGB frame (height, width, 3) uint8 with rgb_array; with human, the window is updated (None)."""
-        return self.physics.show(self.render_mode, *self._render_size)
 
-    def close(self) -> None:
-        """Free the renderer."""
-        self.physics.close()
+if ReacherEnv.__doc__:  # None under python -OO
+    ReacherEnv.__doc__ = ReacherEnv.__doc__.replace("{differences}", "\n    ".join(differences_table().splitlines()))
 
 
-class ReacherVectorEnv(VectorEnv):
+class ReacherVectorEnv(_ArmsEnv, VectorEnv):
     """N arms of :class:`ReacherEnv` in one MuJoCo model, stepped in one call.
 
     The course's version 2 has 20 arms. Each arm has its own goal and draws
@@ -1088,46 +1130,23 @@ class ReacherVectorEnv(VectorEnv):
         max_episode_steps: Env steps until every arm is truncated (default 1000;
             ``gym.make_vec(..., max_episode_steps=...)`` passes it here, as a
             vector env has no ``TimeLimit`` wrapper).
-        goal_size, goal_speed, deviation, deviation_freq, gravity, render_mode,
-            width, height: As :class:`ReacherEnv`'s (see its Arguments).
+        **options: :class:`ArmOptions`, as :class:`ReacherEnv`'s (see its Arguments).
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": ReacherEnv.metadata["render_fps"],
                 "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(
-        self,
-        num_envs: int = 20,
-        goal_size: float = GOAL_SIZE,
-        goal_speed: float = GOAL_SPEED,
-        deviation: float = 0.0,
-        deviation_freq: float = 0.0,
-        gravity: float = GRAVITY,
-        dynamics: str = DEFAULT_DYNAMICS,
-        max_episode_steps: int = MAX_EPISODE_STEPS,
-        render_mode: str | None = None,
-        width: int = 480,
-        height: int = 480,
-    ) -> None:
+    def __init__(self, num_envs: int = 20, max_episode_steps: int = MAX_EPISODE_STEPS, **options: Any) -> None:
         if int(num_envs) != num_envs or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        _check_render(render_mode, width, height)
         self.num_envs = int(num_envs)
-        self.task = ReacherTask(self.num_envs, goal_size, goal_speed, deviation, deviation_freq,
-                                gravity, max_episode_steps, dynamics)
-        self.render_mode = render_mode
-        self._render_size = (height, width)
+        self._build(self.num_envs, max_episode_steps, options)
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), np.float32)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator] | None = None
         self._needs_reset = False
-
-    @property
-    def physics(self) -> ArmPhysics:
-        """The MuJoCo model and data behind this env."""
-        return self.task.physics
 
     def reset(self, *, seed: int | list[int] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -1164,14 +1183,6 @@ class ReacherVectorEnv(VectorEnv):
         if self.render_mode == "human":
             self.render()
         return obs, rewards, no, np.full(self.num_envs, truncated), {}
-
-    def render(self) -> np.ndarray | None:
-        """An RGB frame (height, width, 3) uint8 with rgb_array; with human, the window is updated (None)."""
-        return self.physics.show(self.render_mode, *self._render_size)
-
-    def close(self, **kwargs: Any) -> None:
-        """Free the renderer."""
-        self.physics.close()
 
 
 def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd: float = 12.0,

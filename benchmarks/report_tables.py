@@ -998,25 +998,8 @@ def _default_on_unity(data: dict) -> str:
 
 
 def physics_table() -> str:
-    """Appendix B: how our arm differs from the Unity one (ours from reacher_env's constants)."""
-    import reacher_env as R
-
-    rows = [("axes", "y up, left-handed", "z up, right-handed; Unity (x, y, z) is our (x, z, y)"),
-            ("quaternion order", "x, y, z, w", "w, x, y, z (MuJoCo's)"),
-            ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)",
-             "the hand relative to the shoulder"),
-            ("speed bound", "angular drag 0.05, each body's angular speed at most 7 rad/s",
-             f"hinge damping {R.JOINT_DAMPING:g}, armature {R.JOINT_ARMATURE:g}, each hinge's speed at most "
-             f"{R.MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: as Unity"),
-            ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
-             "none; `dynamics=\"unity\"`: as Unity"),
-            ("joints", "PhysX joints with twist locked", "two hinges per segment"),
-            ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {R.TICK:g} s tick"),
-            ("goal motion", "a script moves it every tick",
-             "it rides a frictionless turntable spun at the drawn speed"),
-            ("goal on touch", "a `goalOn` sphere shows", "the goal turns green")]
-    return "\n".join(["| what | Unity ML-Agents 0.4 | here |", "|---|---|---|"]
-                      + [f"| {a} | {b} | {c} |" for a, b, c in rows])
+    """Appendix B: how our arm differs from the Unity one (``reacher_env.UNITY_DIFFERENCES``)."""
+    return reacher_env.differences_table()
 
 
 def texts(data: dict) -> dict[str, str]:
