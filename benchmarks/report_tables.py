@@ -23,28 +23,54 @@ import math
 import os
 import re
 from collections import Counter
-from collections.abc import Iterable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from random_play import FIT_LEVEL, PUBLIC_RANDOM
-from reproduce_report import VARIANTS, run_key
-from sweep import (
-    _fmt,
+from records import (
     aggregates,
     find_entry,
+    fmt,
     interval_text,
     load_entries,
-    run_keys,
     solve_episodes,
     summarise,
     summary_row,
-    trailing_means,
+)
+from report_rows import (
+    ABLATIONS,
+    ABLATIONS_20ARM,
+    DEFAULT_1ARM,
+    DEFAULT_UNITY_1ARM,
+    EVAL_1ARM,
+    EVAL_20ARM,
+    FINAL_20ARM,
+    GOAL_PROBE,
+    HAND_PROBE,
+    ONE_CRITIC_1ARM,
+    ORIGINAL_CURVE,
+    PREVIOUS_1ARM,
+    PROBE_EPISODES,
+    PROBES,
+    REPORT_PRESET,
+    REPORT_PRESET_PROBES,
+    REPRODUCE,
+    SCHEDULE_15X128,
+    SCHEDULE_20ARM,
+    STILL_LONG,
+    STILL_PROBE,
+    TD3_1ARM,
+    TEMPLATE_PROBES,
+    TEMPLATE_TABLE,
+    TEMPLATE_TEXT,
+    TEMPLATE_UNITY,
+    TUNING_SEEDS,
+    Row,
 )
 
 import agent
 import reacher_env
+from agent import trailing_means
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
@@ -53,153 +79,6 @@ BLOCK = re.compile(r"(<!-- (table|text): (\S+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
 FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
 """A figure in a sentence of Report.md: the generator fills it from :func:`figures`."""
 
-
-def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
-    """The keys (``.../seed<N>``) of ``keys`` whose seed is one of ``seeds``."""
-    wanted = set(seeds)
-    return [k for k in keys if int(k.rsplit("/seed", 1)[1]) in wanted]
-
-
-@dataclass
-class Row:
-    """A configuration the report compares: its runs, and the config they trained with."""
-
-    name: str
-    """The row's name in the report."""
-    keys: list[str]
-    """The results keys of its runs, one a seed."""
-    arms: int = 1
-    """Arms each run trained."""
-    preset: str = "default"
-    """The ``DDPGConfig.for_arms`` preset of the config ..."""
-    fields: dict[str, Any] = field(default_factory=dict)
-    """... and the fields set over it: a run's config is ``DDPGConfig.for_arms(arms, preset, seed=..., **fields)``."""
-    dynamics: str = "damped"
-    """The env's ``dynamics`` (``reacher_env.DYNAMICS``) its runs trained on."""
-    probe: dict[str, Any] = field(default_factory=dict)
-    """The settings of ``reproduce_report``'s probes its runs changed (``hand_obs``, ``goal_size``, ``goal_speed``)."""
-
-    def config(self, seed: int) -> dict[str, Any]:
-        """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
-        cfg = agent.DDPGConfig.for_arms(self.arms, self.preset, seed=seed, **self.fields)
-        return json.loads(json.dumps(dataclasses.asdict(cfg)))
-
-    def seeds(self, *seeds: int) -> Row:
-        """This row with the runs of ``seeds`` only."""
-        return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
-
-
-# 15 updates of batch 128 every 10 steps: the one-arm default's rows before "5 of 256" trained with it, as twenty
-# arms and the `ddpg` preset do.
-SCHEDULE_15X128 = agent.SCHEDULE_15X128
-TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
-
-# One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
-DEFAULT_1ARM = Row("default, one arm, tuning seeds", run_keys("tuning", 1, "_u5b256", list(range(5))))
-# A cheaper candidate: the same schedule with networks of 128/64. It failed its first seed, so it stopped there.
-SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
-                 fields=dict(actor_units=(128, 64), critic_units=(128, 64)))
-# Twenty arms on one arm's schedule: seed 0 failed, so seed 1 was stopped by hand (flagged) and the probe ended;
-# the twenty-arm default keeps the previous schedule.
-SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256", [0, 1]),
-                     arms=20, fields=dict(learn_updates=5, batch_size=256))
-# The previous default (twin critics, the previous schedule), seeds 0-13: its twin-critic probe on the AMD EPYC of
-# earlier sessions (seeds 10, 2, 1, 9, 0, 3-7, in that order), then seeds 8 and 11-13 on an Intel Xeon.
-PREVIOUS_1ARM = Row("previous default (15 updates of batch 128 every 10 steps)",
-                    run_keys("tuning", 1, "_twin", list(range(14))), fields=SCHEDULE_15X128)
-# The default before twin critics, seeds 0-13 (AMD EPYC); seeds 2 and 4 ran first as a probe under another key.
-ONE_CRITIC_1ARM = Row("previous default without twin critics",
-                      run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])
-                      + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]),
-                      fields=dict(SCHEDULE_15X128, twin_critics=False))
-# The previous default with its additions taken away, one or more at a time, on seeds 0-4.
-ABLATIONS = [
-    ONE_CRITIC_1ARM.seeds(*range(5)),
-    Row("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, relabel_achieved=0.0)),
-    Row("without either", run_keys("tuning", 1, "_achieved0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, twin_critics=False, relabel_achieved=0.0)),
-    Row("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, relabel_share=0.0, relabel_achieved=0.0)),
-    Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
-]
-# Twenty arms: the default (TD3's three tricks, the previous schedule); it ran first as a probe, its settings by --set.
-FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "_td3", list(range(6))), arms=20)
-ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
-                       arms=20, fields=TD3_OFF)]
-TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
-               fields=dict(SCHEDULE_15X128, target_noise=0.2, policy_delay=2))
-# The frozen default, run once on seeds that chose nothing (tuning used seeds 0-13 only): the headline's runs.
-TUNING_SEEDS = range(14)
-"""The seeds every config was chosen on."""
-EVAL_SEEDS = {1: range(100, 120), 20: range(100, 110)}
-"""The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
-EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
-EVAL_20ARM = Row("default, twenty arms, evaluation seeds", run_keys("eval", 20, "", list(EVAL_SEEDS[20])), arms=20)
-# Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
-DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
-                         dynamics="unity")
-PROBES = [
-    SMALL_1ARM,
-    DEFAULT_UNITY_1ARM,
-    SCHEDULE_20ARM,
-    Row("one arm, 5 updates of batch 128 every 10 steps, learning rates 3e-4, tau 3e-3",
-        run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4]),
-        fields=dict(twin_critics=False, learn_updates=5, batch_size=128, lr_actor=3e-4, lr_critic=3e-4, tau=3e-3)),
-    Row("one arm, networks 128/64, 10 updates of batch 64 every 10 steps",
-        run_keys("tuning", 1, "_u128x64_b64_upd10", [1, 4]),
-        fields=dict(twin_critics=False, actor_units=(128, 64), critic_units=(128, 64), batch_size=64,
-                    learn_updates=10)),
-    TD3_1ARM,
-    Row("twenty arms without TD3's tricks, 10 updates every 20 steps", run_keys("sweep", 20, "", list(range(5))),
-        arms=20, fields=dict(TD3_OFF, learn_every=20, learn_updates=10)),
-    Row("twenty arms without TD3's tricks, the critic's learning rate 1e-3 (the paper's)",
-        run_keys("tuning", 20, "_lr_critic1e-3", [0, 5]), arms=20, fields=dict(TD3_OFF, lr_critic=1e-3)),
-]
-REPORT_PRESET = Row("the original report's settings (`report` preset)", run_keys("sweep", 1, "_report", [0, 1, 2]),
-                    preset="report")
-# Why the report preset stalls: it differs from the `ddpg` preset in its schedule, raw observations, constant
-# noise and no warmup; each probe gives it one of the `ddpg` preset's settings, on seed 0, for 100 episodes.
-REPORT_PRESET_PROBES = [
-    Row("`report` with normalised observations", run_keys("tuning", 1, "_report_normalize_obs", [0]),
-        preset="report", fields=dict(normalize_obs=True)),
-    Row("`report` learning 15 times every 10 steps", run_keys("tuning", 1, "_report_learn10x15", [0]),
-        preset="report", fields=dict(learn_every=10, learn_updates=15)),
-    Row("`report` with decaying noise", run_keys("tuning", 1, "_report_sigma_decay", [0]),
-        preset="report", fields=dict(ou_sigma_decay=0.98, ou_sigma_min=0.02)),
-    Row("`report` with a warmup of 1000", run_keys("tuning", 1, "_report_warmup1000", [0]),
-        preset="report", fields=dict(warmup=1000)),
-    Row("the `ddpg` preset (all four)", of_seeds(ABLATIONS[-1].keys, [0, 1]), preset="ddpg"),
-]
-# The original report's DDPG as the course template ran it (benchmarks/reproduce_report.py), two readings of it.
-TEMPLATE_SEEDS = (0, 1, 2)
-TEMPLATE_TEXT = Row("the template, as the report's text has it (every 5 steps, sigma 0.1)",
-                    [run_key("text", seed) for seed in TEMPLATE_SEEDS], preset="report", fields=VARIANTS["text"])
-TEMPLATE_UNITY = dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity arm's dynamics", dynamics="unity",
-                                     keys=[run_key("text", seed, dynamics="unity") for seed in TEMPLATE_SEEDS])
-TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps, sigma 0.01)",
-                     [run_key("table", seed) for seed in TEMPLATE_SEEDS], preset="report", fields=VARIANTS["table"])
-REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
-"""The template's runs to 300 episodes: section 5's table."""
-PROBE_EPISODES = 100
-"""How long each probe of the template ran: its first ``PROBE_EPISODES`` episodes pair with the text's reading's."""
-
-
-def _template_probe(name: str, **probe: Any) -> Row:
-    """The text's reading with one env setting changed (``reproduce_report``'s probes), on the same seeds."""
-    return dataclasses.replace(TEMPLATE_TEXT, name=name, keys=[run_key("text", s, **probe) for s in TEMPLATE_SEEDS],
-                               probe=probe)
-
-
-HAND_PROBE = _template_probe("the original's hand columns, always (0, 1, 0)", hand_obs="segment")
-STILL_PROBE = _template_probe("a goal that stands still (speed 0)", goal_speed=0.0)
-GOAL_PROBE = _template_probe("twice the goal's diameter (10)", goal_size=10.0)
-TEMPLATE_PROBES = [HAND_PROBE, STILL_PROBE, GOAL_PROBE]
-"""Why the template stalls: each probe changes one thing of the task (issue 25's candidates)."""
-STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
-"""The still goal's seeds 0 and 1 ran on to 300 episodes (seed 1 rose late in its first 100): section 5's table."""
-ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
-"""The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 
 # The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
 COURSE_VARIANTS = {"benchmark": "benchmark, Gaussian noise", "benchmark_template_noise": "benchmark, template's noise",
@@ -306,10 +185,6 @@ def random_play_table(data: dict) -> str:
     lines.append(f"| ten public notebooks (Unity) | {len(pub)} | {pub.mean():.2f} | {np.median(pub):.2f} "
                  f"| {np.percentile(pub, 90):.2f} | {pub.max():.2f} | | | |")
     return "\n".join(lines)
-ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, *TEMPLATE_PROBES, DEFAULT_1ARM, SCHEDULE_20ARM,
-                   PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
-                   *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
-"""Every configuration the report quotes."""
 
 
 def _seeds_text(entries: list[dict]) -> str:
@@ -615,9 +490,9 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
         runs = _runs(data, row)
         a, s = aggregates(runs), summarise(runs)
         lines.append(f"| {row.name} | {_seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
-                     f"| {_fmt(a['median'])} ({interval_text(a['median_ci'])}) | {_fmt(a['iqm'])} "
-                     f"({interval_text(a['iqm_ci'])}) | {_fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
-                     f"| {_fmt(s['median_minutes'], 1)} | {_machine(runs)} |")
+                     f"| {fmt(a['median'])} ({interval_text(a['median_ci'])}) | {fmt(a['iqm'])} "
+                     f"({interval_text(a['iqm_ci'])}) | {fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
+                     f"| {fmt(s['median_minutes'], 1)} | {_machine(runs)} |")
     return "\n".join(lines)
 
 
@@ -625,7 +500,7 @@ def _iqm_text(a: dict[str, Any]) -> str:
     """The interquartile mean with its interval, or why it is beyond the budget."""
     if math.isinf(a["iqm"]):
         return "interquartile mean beyond the budget (unsolved seeds in the middle half)"
-    return f"interquartile mean {_fmt(a['iqm'])} ({interval_text(a['iqm_ci'])})"
+    return f"interquartile mean {fmt(a['iqm'])} ({interval_text(a['iqm_ci'])})"
 
 
 def _worst(runs: list[dict]) -> str:
@@ -650,14 +525,14 @@ def headline_text(data: dict) -> str:
     return (f"**Headline.** DDPG with goal relabelling and twin critics, learning {c.learn_updates} times from "
             f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
             f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
-            f"{s['budget']} episodes, median **{_fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
+            f"{s['budget']} episodes, median **{fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
             f"{interval_text(a['median_ci'])}), {_iqm_text(a)}, {_worst(one)}; the original report solved at 264. "
             f"Twenty arms (TD3's three tricks, the previous schedule) solved {a20['solved']} of {a20['runs']} seeds "
-            f"({_seeds_text(twenty)}) within {s20['budget']}: median {_fmt(a20['median'])} "
+            f"({_seeds_text(twenty)}) within {s20['budget']}: median {fmt(a20['median'])} "
             f"({interval_text(a20['median_ci'])}), {_iqm_text(a20)}, {_worst(twenty)}. On a 2-core "
             f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
             f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
-            f"{_fmt(s['median_minutes'], 1)} and {_fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
+            f"{fmt(s['median_minutes'], 1)} and {fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
             f"alone, solved at episode {nb['solved_episode']} in {nb['solved_minutes']:.1f} minutes. The config "
             f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}, its schedule on seeds "
             f"{_seeds_text(tuned)}, where it solved {t['solved']} of {t['runs']}"
@@ -750,8 +625,8 @@ def schedules_text(data: dict) -> str:
             f"took {secs_new:.2f} s (two seeds side by side), and the previous schedule {ratio:.2f}x as long "
             "(`bench_budget`). On tuning "
             f"seeds 0-4 the default solved {sn['solved']} of {sn['runs']} at a median of "
-            f"{_fmt(sn['median_episodes'])} episodes (worst {_fmt(sn['worst_episodes'])}) against the previous "
-            f"default's {_fmt(so['median_episodes'])} (worst {_fmt(so['worst_episodes'])}, run on the AMD EPYC), "
+            f"{fmt(sn['median_episodes'])} episodes (worst {fmt(sn['worst_episodes'])}) against the previous "
+            f"default's {fmt(so['median_episodes'])} (worst {fmt(so['worst_episodes'])}, run on the AMD EPYC), "
             f"and in a median of {sn['median_minutes']:.1f} minutes (worst "
             f"{max(e['solved_minutes'] or math.inf for e in new):.1f}) against the "
             f"{float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous default's "
@@ -784,10 +659,10 @@ def compare_text(data: dict) -> str:
     one = summarise(runs)
     before = sum(e["solved_episode"] is not None and e["solved_episode"] < 197 for e in runs)
     within = "within" if 100 <= twenty["median_episodes"] <= 132 else "outside"
-    return (f"Over the evaluation seeds, our one-arm median of {_fmt(one['median_episodes'])} episodes is "
+    return (f"Over the evaluation seeds, our one-arm median of {fmt(one['median_episodes'])} episodes is "
             f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and {before} of "
             f"{one['runs']} seeds solved before the best public one-arm result (197); twenty arms' median of "
-            f"{_fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
+            f"{fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
 def _solved(runs: list[dict]) -> int:

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
+import records
+import report_rows
 import report_tables as rt
 
 import agent as A
@@ -103,10 +105,10 @@ def test_every_report_row_ran_the_config_it_names():
     Fields added since a run are not compared (it could not record them); a field removed since must have held
     the value today's code behaves as. The rows naming today's defaults name them with no field changed.
     """
-    import sweep
 
-    for row in rt.ROWS:
-        entries = sweep.load_entries(RESULTS, row.keys)  # raises if a listed run is missing
+
+    for row in report_rows.ROWS:
+        entries = records.load_entries(RESULTS, row.keys)  # raises if a listed run is missing
         assert entries, row.name
         for e in entries:
             assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
@@ -115,9 +117,10 @@ def test_every_report_row_ran_the_config_it_names():
                 assert {k: e[k] for k in ENV_DEFAULTS} == {**ENV_DEFAULTS, **row.probe}, e["key"]
             else:
                 assert e["critic"] == "paper" and not e["layer_norm"] and e["final_init"] == 3e-3, e["key"]
-    for row in (rt.EVAL_1ARM, rt.EVAL_20ARM, rt.DEFAULT_1ARM, rt.FINAL_20ARM):  # the headline's: today's defaults
+    headline = (report_rows.EVAL_1ARM, report_rows.EVAL_20ARM, report_rows.DEFAULT_1ARM, report_rows.FINAL_20ARM)
+    for row in headline:  # the headline's rows: today's defaults
         assert row.preset == "default" and not row.fields, row.name
-        assert all(not e["stopped"] for e in sweep.load_entries(RESULTS, row.keys)), row.name
+        assert all(not e["stopped"] for e in records.load_entries(RESULTS, row.keys)), row.name
     today = _as_recorded(A.DDPGConfig.for_arms(1, seed=NOTEBOOK_RUN["seed"]))
     assert not config_mismatches(NOTEBOOK_RUN["config"], today), \
         "the notebook's recorded run is of another config than today's default: rerun it"
@@ -126,12 +129,12 @@ def test_every_report_row_ran_the_config_it_names():
 @pytest.mark.audit
 def test_every_course_recipe_run_ran_its_recipe():
     """Section 5's course rows: each run trained the recipe its variant names, on the arms and dynamics it names."""
-    import sweep
+
     from reproduce_report import COURSE_RECIPES
 
     rows = rt.course_rows(RESULTS)
     for row in rows:
-        for e in sweep.load_entries(RESULTS, row.keys):
+        for e in records.load_entries(RESULTS, row.keys):
             variant = e["key"].split("/")[1]
             assert e["variant"] == variant and row.arms == COURSE_RECIPES[variant].arms == e["arms"], e["key"]
             assert not config_mismatches(e["config"], row.config(e["seed"])), e["key"]
@@ -156,15 +159,15 @@ EVAL_BUDGETS = {1: 200, 20: 150}
 @pytest.mark.audit
 def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
     """The headline's evaluation runs: every listed seed, none used by a row the choice rested on, one CPU each."""
-    import sweep
 
-    evaluation = {1: rt.EVAL_1ARM, 20: rt.EVAL_20ARM}
-    tuned = {int(k.rsplit("/seed", 1)[1]) for r in rt.ROWS if r not in evaluation.values() for k in r.keys}
-    assert tuned <= set(rt.TUNING_SEEDS), sorted(tuned - set(rt.TUNING_SEEDS))
+
+    evaluation = {1: report_rows.EVAL_1ARM, 20: report_rows.EVAL_20ARM}
+    tuned = {int(k.rsplit("/seed", 1)[1]) for r in report_rows.ROWS if r not in evaluation.values() for k in r.keys}
+    assert tuned <= set(report_rows.TUNING_SEEDS), sorted(tuned - set(report_rows.TUNING_SEEDS))
     for arms, row in evaluation.items():
-        entries = sweep.load_entries(RESULTS, row.keys)
-        assert sorted(e["seed"] for e in entries) == list(rt.EVAL_SEEDS[arms]), row.name
-        assert not tuned & set(rt.EVAL_SEEDS[arms]), row.name
+        entries = records.load_entries(RESULTS, row.keys)
+        assert sorted(e["seed"] for e in entries) == list(report_rows.EVAL_SEEDS[arms]), row.name
+        assert not tuned & set(report_rows.EVAL_SEEDS[arms]), row.name
         assert all(e["budget"] == EVAL_BUDGETS[arms] and not e["stopped"] for e in entries), row.name
         assert len({e["machine"] for e in entries}) == 1, f"{row.name}: minutes compare within one machine"
         assert all(e["key"].startswith("eval/") for e in entries)
@@ -173,13 +176,13 @@ def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
 def test_aggregates_order_an_unsolved_run_after_every_solved_one():
     """rliable's median and IQM over runs where one did not solve: it counts as beyond the budget, never a number."""
     runs = [{"solved_episode": x} for x in (120, 130, 140, 150, 160, 170, 180, 190, 200, None)]
-    a = rt.aggregates(runs, reps=2_000)
+    a = records.aggregates(runs, reps=2_000)
     assert (a["runs"], a["solved"], a["worst"]) == (10, 9, float("inf"))
     assert a["median"] == 165 and a["iqm"] == pytest.approx(165)  # the middle half: 140-190
     assert a["median_ci"][0] <= 165 <= a["median_ci"][1] and a["iqm_ci"][0] < 165 < a["iqm_ci"][1]
-    half_unsolved = rt.aggregates([{"solved_episode": x} for x in (100, 110, None, None)], reps=2_000)
+    half_unsolved = records.aggregates([{"solved_episode": x} for x in (100, 110, None, None)], reps=2_000)
     assert half_unsolved["iqm"] == float("inf") and half_unsolved["median_ci"][1] == float("inf")
-    assert "> budget" in rt.interval_text(half_unsolved["median_ci"])
+    assert "> budget" in records.interval_text(half_unsolved["median_ci"])
 
 
 @pytest.mark.audit

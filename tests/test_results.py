@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import records
+import report_rows
 import sweep
 
 import agent as A
@@ -58,12 +60,12 @@ def run(seed, solved, minutes=None):
 
 
 def test_sweep_counts_an_unsolved_run_as_beyond_the_budget():
-    s = sweep.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None), run(3, None), run(4, None)])
+    s = records.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None), run(3, None), run(4, None)])
     assert s["solved"] == 2 and s["runs"] == 5
     assert math.isinf(s["median_episodes"]) and math.isinf(s["worst_episodes"]) and math.isinf(s["median_minutes"])
-    row = sweep.summary_row("x", s)
+    row = records.summary_row("x", s)
     assert row == "| x | 2/5 | > budget | > budget | > budget | 32.00 |"
-    s = sweep.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None)])
+    s = records.summarise([run(0, 120, 8.0), run(1, 130, 9.0), run(2, None)])
     assert s["median_episodes"] == 130 and s["median_minutes"] == 9.0 and math.isinf(s["worst_episodes"])
 
 
@@ -124,7 +126,7 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
     stopped = dict(run(0, None), scores=[1.0] * 60 + [3.0] * 60, episodes_run=120, stopped=True, budget=300)
     solved = dict(run(1, 120), scores=[40.0] * 120, episodes_run=120, stopped=False, budget=200)
     data = {"a/seed0": stopped, "a/seed1": solved}
-    table = report_tables.curve_table(data, [report_tables.Row("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
+    table = report_tables.curve_table(data, [report_rows.Row("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
     rows = table.splitlines()[2:]
     assert rows[0] == "| x: `a/seed0` | 1.00 | 1.80 | - | stopped by hand at 120 of 300 |"
     assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
@@ -133,7 +135,7 @@ def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_b
 def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_short_run():
     import report_tables as rt
 
-    n = rt.PROBE_EPISODES
+    n = report_rows.PROBE_EPISODES
     long = dict(run(1, None), scores=[0.0] * (n - 10) + [2.0] * 10 + [9.0] * 200)  # only its first n count
     alternating = dict(run(0, None), scores=[0.0, 1.0] * (n // 2))
     stats = rt._probe_stats([long, alternating])  # listed out of seed order
@@ -141,21 +143,21 @@ def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_shor
     with pytest.raises(ValueError, match=f"fewer than {n}"):
         rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
     # section 5's table: the trailing mean at an episode, "-" where the run stopped before it (solved or short)
-    assert rt._mean_at(rt.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
-    assert rt._mean_at(rt.trailing_means([3.0] * 150), 200) == "-"
+    assert rt._mean_at(A.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
+    assert rt._mean_at(A.trailing_means([3.0] * 150), 200) == "-"
 
 
 def test_probe_sentence_says_a_probe_matters_only_where_a_seed_reaches_the_originals_mean():
     import report_tables as rt
 
-    n, original = rt.PROBE_EPISODES, rt.ORIGINAL_CURVE[rt.PROBE_EPISODES]
+    n, original = report_rows.PROBE_EPISODES, report_rows.ORIGINAL_CURVE[report_rows.PROBE_EPISODES]
 
     def data(still_score):
-        scores = {rt.TEMPLATE_TEXT.name: 1.0, rt.HAND_PROBE.name: 0.5, rt.STILL_PROBE.name: still_score,
-                  rt.GOAL_PROBE.name: 4.0}
-        rows = [rt.TEMPLATE_TEXT, *rt.TEMPLATE_PROBES]
+        scores = {report_rows.TEMPLATE_TEXT.name: 1.0, report_rows.HAND_PROBE.name: 0.5,
+                  report_rows.STILL_PROBE.name: still_score, report_rows.GOAL_PROBE.name: 4.0}
+        rows = [report_rows.TEMPLATE_TEXT, *report_rows.TEMPLATE_PROBES]
         return {key: dict(run(seed, None), budget=n, scores=[scores[row.name]] * n)
-                for row in rows for seed, key in zip(rt.TEMPLATE_SEEDS, row.keys, strict=True)}
+                for row in rows for seed, key in zip(report_rows.TEMPLATE_SEEDS, row.keys, strict=True)}
 
     below = rt.probe_sentence(data(original - 0.01))
     assert below.startswith("Nor do the observation layout or the goal's motion (appendix B; seeds 0-2")

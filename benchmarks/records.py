@@ -1,0 +1,118 @@
+"""Reading the results file: runs by key, their summaries, rliable's aggregates and the report's formatters.
+
+The one home for what the seed harness (``sweep.py``) and the report (``report_tables.py``) both read off
+``results.json``. An unsolved run counts as beyond its budget, never as a number: its solve episode is inf,
+and a median or an interval bound that reaches one is "> budget".
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+
+
+def median_or_inf(values: list[float]) -> float:
+    """Median where math.inf stands for an unsolved run (so it can be the answer)."""
+    return float(np.median(values)) if values else math.nan
+
+
+def fmt(x: float, digits: int = 0) -> str:
+    """A figure for a table: "> budget" for inf (an unsolved run), "-" for NaN (none)."""
+    if math.isinf(x):
+        return "> budget"
+    return f"{x:.{digits}f}" if not math.isnan(x) else "-"
+
+
+def summarise(entries: list[dict]) -> dict:
+    """Solve rate, median and worst episodes, median minutes, mean greedy score of a sweep's runs."""
+    episodes = [e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries]
+    minutes = [e["solved_minutes"] if e["solved_minutes"] is not None else math.inf for e in entries]
+    return {
+        "runs": len(entries), "solved": sum(e["solved_episode"] is not None for e in entries),
+        "budget": max(e["budget"] for e in entries) if entries else 0,
+        "median_episodes": median_or_inf(episodes), "worst_episodes": max(episodes, default=math.nan),
+        "median_minutes": median_or_inf(minutes), "eval_mean": float(np.mean([e["eval_mean"] for e in entries])),
+        "train_minutes": float(sum(e["wall_minutes"] for e in entries)),
+    }
+
+
+def solve_episodes(entries: list[dict]) -> np.ndarray:
+    """Each run's solving episode, inf where it did not solve within its budget: (runs,)."""
+    return np.array([e["solved_episode"] if e["solved_episode"] is not None else math.inf for e in entries], float)
+
+
+def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[str, Any]:
+    """The solve episode's median and interquartile mean with 95% bootstrap intervals (rliable), as Agarwal et al.
+
+    An unsolved run counts as infinitely many episodes (its place in the order is all that is known), so an
+    aggregate or a bound that reaches one is "> budget". One task, so the stratified bootstrap is over runs.
+    The bootstrap takes seconds, so each set of solve episodes is computed once (the report quotes a row twice).
+    """
+    return dict(_aggregates(tuple(solve_episodes(entries)), reps, seed))
+
+
+@functools.cache
+def _aggregates(episodes: tuple[float, ...], reps: int, seed: int) -> dict[str, Any]:
+    """:func:`aggregates` of the solve episodes (inf: unsolved); the same seed gives the same intervals."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    x = np.array(episodes, float)[:, None]  # (runs, tasks = 1)
+    with warnings.catch_warnings():
+        # rliable 1.2 hands arch the random_state that arch 7 deprecates (it still makes the intervals repeatable),
+        # and the percentiles of resamples with unsolved runs compute inf - inf: both handled here, so quiet.
+        warnings.simplefilter("ignore", FutureWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        point, interval = rly.get_interval_estimates(
+            {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
+            random_state=np.random.RandomState(seed))
+    # A bound among unsolved runs comes back NaN (the percentile interpolates inf - inf): it is "> budget".
+    interval = np.where(np.isnan(interval["x"]), math.inf, interval["x"])
+    (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval
+    return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
+            "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
+
+
+def interval_text(ci: tuple[float, float]) -> str:
+    """A 95% interval as "lo-hi", or "lo to > budget" where a bound falls among unsolved runs."""
+    return f"{fmt(ci[0])}-{fmt(ci[1])}" if math.isfinite(ci[1]) else f"{fmt(ci[0])} to {fmt(ci[1])}"
+
+
+def summary_row(name: str, s: dict) -> str:
+    """One Markdown row: configuration, solved, median and worst episodes, median minutes, greedy eval."""
+    return (f"| {name} | {s['solved']}/{s['runs']} | {fmt(s['median_episodes'])} | "
+            f"{fmt(s['worst_episodes'])} | {fmt(s['median_minutes'], 1)} | {s['eval_mean']:.2f} |")
+
+
+SUMMARY_HEADER = ("| configuration | solved | median episodes | worst episodes | median minutes | greedy eval |\n"
+                  "|---|---|---|---|---|---|")
+
+
+def run_keys(prefix: str, arms: int, label: str, seeds: list[int]) -> list[str]:
+    """The results keys of one configuration's seeds, as bench_solve.py names them."""
+    return [f"{prefix}/{arms}arm{label}/seed{seed}" for seed in seeds]
+
+
+ARCHIVE = "archive/runs/"
+
+
+def find_entry(data: dict, key: str) -> dict | None:
+    """The run under ``key`` of a results dict, or None (``archive/runs/KEY`` reaches the archive)."""
+    if key.startswith(ARCHIVE):
+        return data.get("archive", {}).get("runs", {}).get(key[len(ARCHIVE):])
+    return data.get(key)
+
+
+def load_entries(data: dict, keys: list[str]) -> list[dict]:
+    """The recorded runs under ``keys`` of a results dict; raises KeyError for a missing one."""
+    entries = []
+    for key in keys:
+        entry = find_entry(data, key)
+        if entry is None:
+            raise KeyError(f"no run recorded under {key!r}")
+        entries.append(dict(entry, key=key))
+    return entries
