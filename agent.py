@@ -334,17 +334,17 @@ class ReplayBuffer:
         self.pos = int((self.pos + n) % self.capacity)
         self.size = min(self.size + n, self.capacity)
 
-    def sample(self, batch_size: int, relabel: Callable[..., np.ndarray] | None = None,
-               share: float = 0.0) -> Batch:
+    def sample(self, batch_size: int, relabel: Relabel | None = None, share: float = 0.0,
+               achieved: float = 0.0) -> Batch:
         """Draw ``batch_size`` transitions with replacement: :meth:`sample_batches` with one batch.
 
         Returns:
             A :class:`Batch` of (B, ·) tensors.
         """
-        return Batch(*(x[0] for x in self.sample_batches(1, batch_size, relabel, share)))
+        return Batch(*(x[0] for x in self.sample_batches(1, batch_size, relabel, share, achieved)))
 
-    def sample_batches(self, n_batches: int, batch_size: int, relabel: Callable[..., np.ndarray] | None = None,
-                       share: float = 0.0) -> Batch:
+    def sample_batches(self, n_batches: int, batch_size: int, relabel: Relabel | None = None,
+                       share: float = 0.0, achieved: float = 0.0) -> Batch:
         """Draw ``n_batches`` batches of ``batch_size`` transitions with replacement, in one go.
 
         One gather, one relabelling call and one copy to the device serve a
@@ -355,11 +355,12 @@ class ReplayBuffer:
         Args:
             n_batches: Batches K to draw.
             batch_size: Transitions B per batch.
-            relabel: Called once as ``relabel(states, next_states, rng)`` on the
-                first ``round(share * batch_size)`` rows of every batch (copies,
-                not the stored rows), with this buffer's generator: it rewrites
-                their goals in place and returns their new rewards.
+            relabel: Called once as ``relabel(states, next_states, rng, achieved)``
+                (:data:`Relabel`) on the first ``round(share * batch_size)`` rows of
+                every batch (copies, not the stored rows), with this buffer's
+                generator: it rewrites their goals in place and returns their new rewards.
             share: Share of each batch passed to ``relabel``.
+            achieved: Share of those goals put near the hand (``relabel``'s fourth argument).
 
         Returns:
             A :class:`Batch` of (K, B, ·) tensors on the buffer's device.
@@ -375,7 +376,7 @@ class ReplayBuffer:
         if k > 0:
             head = rows[:, :k].reshape(n_batches * k, -1)  # each batch's first k rows
             states, rewards, next_states = (head[:, self._columns[i]] for i in (0, 2, 3))  # views of head
-            rewards[:, 0] = relabel(states, next_states, self.rng)
+            rewards[:, 0] = relabel(states, next_states, self.rng, achieved)
             rows[:, :k] = head.reshape(n_batches, k, -1)
         table = torch.from_numpy(rows).to(self.device)
         return Batch(*(table[..., c] for c in self._columns))  # views, no further copies
@@ -442,7 +443,7 @@ class Agent:
                              "Agent(..., relabel=reacher_env.goal_relabeller(env)) for this project's arm, your "
                              "env's own relabel function for another, or a config with relabel_share=0 (e.g. "
                              "DDPGConfig.for_arms(1, 'ddpg'))")
-        self.relabel = relabel if cfg.relabel_share > 0 else None  # relabel(states, next_states, rng, share)
+        self.relabel = relabel if cfg.relabel_share > 0 else None  # relabel(states, next_states, rng, achieved)
         self.state_size, self.action_size = state_size, action_size
         self.device = torch.device(device)
         self.num_arms = num_arms
@@ -456,10 +457,6 @@ class Agent:
         critic_seeds = (seed + 1, seed + 4) if cfg.twin_critics else (seed + 1,)
         self.critics = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
         self.critic_targets = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
-        self.critic, self.critic_target = self.critics[0], self.critic_targets[0]
-        # TD3's second critic and its target, with twin_critics (else None).
-        self.critic2 = self.critics[1] if cfg.twin_critics else None
-        self.critic2_target = self.critic_targets[1] if cfg.twin_critics else None
         self._actor_params, self._critic_params = list(self.actor.parameters()), list(self.critics.parameters())
         # Each group's weights as one vector: Adam, the clipping and the soft update are one call
         # each, not one per tensor (flatten_parameters).
@@ -529,15 +526,10 @@ class Agent:
             # The phase's batches are all drawn, and standardised, before its first update: no
             # transition arrives and no statistic changes in between, so they are what draws
             # before each update would be (and, without relabelling, exactly those draws).
-            phase = self._standardised(self.memory.sample_batches(cfg.learn_updates, cfg.batch_size,
-                                                                  self._relabel_phase if self.relabel else None,
-                                                                  cfg.relabel_share))
+            phase = self.standardised(self.memory.sample_batches(cfg.learn_updates, cfg.batch_size, self.relabel,
+                                                                 cfg.relabel_share, cfg.relabel_achieved))
             for batch in zip(*phase, strict=True):  # (K, B, ·) -> K batches of (B, ·)
                 self.update(Batch(*batch))
-
-    def _relabel_phase(self, states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """The buffer's relabelling call: :attr:`relabel` with the config's share of goals near the hand."""
-        return self.relabel(states, next_states, rng, self.config.relabel_achieved)
 
     def _sync_normaliser(self) -> None:
         mean = torch.as_tensor(self.obs_stats.mean, dtype=torch.float32, device=self.device)
@@ -549,7 +541,7 @@ class Agent:
     def _all_networks(self) -> list[torch.nn.Module]:
         return [self.actor, self.actor_target, *self.critics, *self.critic_targets]
 
-    def _standardised(self, batch: Batch) -> Batch:
+    def standardised(self, batch: Batch) -> Batch:
         """``batch`` with its states and next states standardised (see :meth:`model.Actor.normalise`).
 
         All networks hold the same observation statistics (_sync_normaliser and
@@ -557,17 +549,6 @@ class Agent:
         """
         return batch._replace(states=self.actor.normalise(batch.states),
                               next_states=self.actor.normalise(batch.next_states))
-
-    def learn(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
-        """One gradient update on a batch of transitions as stored: :meth:`update` on it, standardised.
-
-        Args:
-            batch: A :class:`Batch` of (B, ·) tensors, as from :meth:`ReplayBuffer.sample`.
-
-        Returns:
-            What :meth:`update` returns.
-        """
-        return self.update(self._standardised(batch))
 
     def update(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         """One gradient update of the critic(s), then (every ``policy_delay``-th) the actor and the targets.
@@ -577,7 +558,7 @@ class Agent:
 
         Args:
             batch: A :class:`Batch` of (B, ·) tensors whose states and next
-                states are standardised (:meth:`learn` takes them as stored).
+                states are standardised (:meth:`standardised` makes them so).
 
         Returns:
             The critic's and the actor's loss, 0-dim tensors (not Python floats:
@@ -587,15 +568,14 @@ class Agent:
         z, actions, rewards, z_next, terminals = batch
         cfg = self.config
         # Critic(s): regress Q(s, a) on the TD target.
-        with torch.no_grad():
-            target = self._bootstrap(rewards, self._target_q(z_next), terminals)
+        target = self.td_target(rewards, z_next, terminals)
         critic_loss = sum(F.mse_loss(critic.from_standardised(z, actions), target) for critic in self.critics)
         self._gradient_step(self.critic_optimizer, critic_loss, self._critic_params, cfg.critic_grad_clip)
         self.updates += 1
         if self.updates % cfg.policy_delay:
             return critic_loss.detach(), torch.tensor(math.nan)
         # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta.
-        actor_loss = -self.critic.from_standardised(z, self.actor.from_standardised(z)).mean()
+        actor_loss = -self.critics[0].from_standardised(z, self.actor.from_standardised(z)).mean()
         self._gradient_step(self.actor_optimizer, actor_loss, self._actor_params)
         self.soft_update(cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
@@ -620,26 +600,28 @@ class Agent:
             torch.nn.utils.clip_grad_norm_(flat, max_norm)
         optimizer.step()
 
-    def _target_q(self, z_next: torch.Tensor) -> torch.Tensor:
-        """Q'(s', mu'(s')) on standardised next states (B, S) -> (B, 1), with the TD3 options."""
+    @torch.no_grad()
+    def td_target(self, rewards: torch.Tensor, z_next: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
+        """R + gamma * Q'(s', mu'(s')), with no bootstrap after a terminal state, and TD3's options.
+
+        Args:
+            rewards: (B, 1).
+            z_next: Next states, standardised (:meth:`standardised`), (B, S).
+            terminals: (B, 1), 1 where the episode really ended.
+
+        Returns:
+            The targets, (B, 1).
+        """
         cfg = self.config
         a_next = self.actor_target.from_standardised(z_next)
         if cfg.target_noise > 0:  # smoothing: a target action's neighbours should be worth about as much
             noise = torch.randn(a_next.shape, generator=self._target_gen, device=a_next.device)
             noise = (noise * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
             a_next = (a_next + noise).clamp(-1.0, 1.0)
-        q_next = self.critic_target.from_standardised(z_next, a_next)
-        if self.critic2_target is not None:  # the smaller of two estimates curbs overestimation
-            q_next = torch.minimum(q_next, self.critic2_target.from_standardised(z_next, a_next))
-        return q_next
-
-    @torch.no_grad()
-    def td_target(self, rewards: torch.Tensor, next_states: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
-        """R + gamma * Q'(s', mu'(s')), with no bootstrap after a terminal state: (B, 1), (B, S), (B, 1) -> (B, 1)."""
-        return self._bootstrap(rewards, self._target_q(self.actor.normalise(next_states)), terminals)
-
-    def _bootstrap(self, rewards: torch.Tensor, q_next: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
-        return torch.addcmul(rewards, 1.0 - terminals, q_next, value=self.config.gamma)
+        q_next = self.critic_targets[0].from_standardised(z_next, a_next)
+        for target in self.critic_targets[1:]:  # TD3's twin: the smaller of two estimates curbs overestimation
+            q_next = torch.minimum(q_next, target.from_standardised(z_next, a_next))
+        return torch.addcmul(rewards, 1.0 - terminals, q_next, value=cfg.gamma)
 
     @torch.no_grad()
     def soft_update(self, tau: float) -> None:
@@ -668,9 +650,9 @@ class Agent:
         load_weights(self.actor, actor_path)
         self.actor_target.load_state_dict(self.actor.state_dict())
         if critic_path is not None:
-            load_weights(self.critics, critic_path, f"{len(self.critics)} {type(self.critic).__name__}(s)")
+            load_weights(self.critics, critic_path, f"{len(self.critics)} {type(self.critics[0]).__name__}(s)")
             self.critic_targets.load_state_dict(self.critics.state_dict())
-        # learn() standardises with the actor's statistics for all the networks.
+        # step() standardises with the actor's statistics for all the networks.
         for net in self._all_networks():
             if net is not self.actor:
                 net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)

@@ -89,7 +89,7 @@ class TemplateLearner:
         self.cfg = cfg
         ref = A.Agent(S, ACT, cfg, "cpu")  # same networks and initial weights as ours
         self.actor, self.actor_target = ref.actor, ref.actor_target
-        self.critic, self.critic_target = ref.critic, ref.critic_target
+        self.critic, self.critic_target = ref.critics[0], ref.critic_targets[0]
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
         self.memory: deque = deque(maxlen=cfg.buffer_size)

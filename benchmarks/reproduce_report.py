@@ -239,7 +239,8 @@ def template_agent(variant: str, seed: int) -> A.Agent:
         raise ValueError(f"unknown variant {variant!r}; expected one of {sorted([*VARIANTS, *COURSE_RECIPES])}")
     agent = A.Agent(33, 4, cfg, "cpu", num_arms=arms)
     # The template seeded each network and its target alike, so each pair starts equal.
-    for nets, net_seed in (((agent.actor, agent.actor_target), seed), ((agent.critic, agent.critic_target), seed + 1)):
+    pairs = (((agent.actor, agent.actor_target), seed), ((agent.critics[0], agent.critic_targets[0]), seed + 1))
+    for nets, net_seed in pairs:
         for net in nets:
             template_init(net, net_seed)
     if recipe is None or recipe.template_noise:

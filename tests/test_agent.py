@@ -89,7 +89,7 @@ def test_buffer_sample_shapes_dtypes_and_seeding():
 def test_buffer_relabels_a_share_of_each_sample_and_keeps_what_it_stores():
     calls = []
 
-    def relabel(states, next_states, rng):
+    def relabel(states, next_states, rng, achieved):
         calls.append(len(states))
         states[:, 0] = -1.0
         next_states[:, 0] = -2.0
@@ -121,7 +121,7 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
         assert all(torch.equal(x, y) for x, y in zip(batch, single, strict=True))
     calls = []
 
-    def relabel(states, next_states, rng):
+    def relabel(states, next_states, rng, achieved):
         calls.append(states.shape)
         states[:, 1] = next_states[:, 1] = 99.0
         return np.full(len(states), 7.0)
@@ -239,9 +239,9 @@ def test_learn_lowers_critic_loss_on_fixed_batch():
     agent = A.Agent(33, 4, DDPG(lr_critic=1e-3, seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
     batch = agent.memory.sample(128)
-    first, _ = agent.learn(batch)
+    first, _ = agent.update(agent.standardised(batch))
     for _ in range(50):
-        last, _ = agent.learn(batch)
+        last, _ = agent.update(agent.standardised(batch))
     assert float(last) < float(first)
 
 
@@ -304,7 +304,7 @@ def test_learn_matches_a_plain_reference_after_one_update_and_fifty(fields):
     moved = 0.0
     for n in range(1, 51):
         batch = agent.memory.sample(128)
-        agent.learn(batch)
+        agent.update(agent.standardised(batch))
         ref.learn(batch)
         if n in (1, 50):
             for ours, theirs in zip(networks(agent), networks(ref), strict=True):
@@ -322,7 +322,7 @@ def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
     cfg = DDPG(seed=0, gamma=0.5, twin_critics=True, policy_delay=2, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(33, 4, cfg)
     with torch.no_grad():
-        for net, q in ((agent.critic_target, 10.0), (agent.critic2_target, 4.0)):
+        for net, q in ((agent.critic_targets[0], 10.0), (agent.critic_targets[1], 4.0)):
             net.fc3.weight.zero_()
             net.fc3.bias.fill_(q)
     target = agent.td_target(torch.ones(2, 1), torch.zeros(2, 33), torch.zeros(2, 1))
@@ -330,34 +330,34 @@ def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
     # Policy delay: the first update changes the critics only, the second the actor and all targets.
     fill(agent.memory, 200, np.random.default_rng(0))
     batch = agent.memory.sample(32)
-    actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic2_target.state_dict())
-    critic2_0 = copy.deepcopy(agent.critic2.state_dict())
-    _, actor_loss = agent.learn(batch)
+    actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic_targets[1].state_dict())
+    critic2_0 = copy.deepcopy(agent.critics[1].state_dict())
+    _, actor_loss = agent.update(agent.standardised(batch))
     assert torch.isnan(actor_loss)
     assert all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
-    assert all(torch.equal(v, agent.critic2_target.state_dict()[k]) for k, v in target0.items())
-    assert not all(torch.equal(v, agent.critic2.state_dict()[k]) for k, v in critic2_0.items())
-    _, actor_loss = agent.learn(batch)
+    assert all(torch.equal(v, agent.critic_targets[1].state_dict()[k]) for k, v in target0.items())
+    assert not all(torch.equal(v, agent.critics[1].state_dict()[k]) for k, v in critic2_0.items())
+    _, actor_loss = agent.update(agent.standardised(batch))
     assert not torch.isnan(actor_loss)
     assert not all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
-    assert not all(torch.equal(v, agent.critic2_target.state_dict()[k]) for k, v in target0.items())
+    assert not all(torch.equal(v, agent.critic_targets[1].state_dict()[k]) for k, v in target0.items())
 
 
 def test_target_smoothing_noise_is_clipped_and_seeded():
     cfg = DDPG(seed=0, target_noise=10.0, target_noise_clip=0.3, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(3, 1, cfg)
     seen = []
-    head = agent.critic_target.from_standardised
-    agent.critic_target.from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
+    head = agent.critic_targets[0].from_standardised
+    agent.critic_targets[0].from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
     z = torch.zeros(1000, 3)
-    agent._target_q(z)
+    agent.td_target(torch.zeros(len(z), 1), z, torch.zeros(len(z), 1))
     clean = agent.actor_target.from_standardised(z)
     offsets = seen[0] - clean
     # std 10 and a clip at 0.3: nearly every draw is clipped
     assert offsets.abs().max() <= 0.3 + 1e-6 and (offsets.abs() > 0.29).float().mean() > 0.9
     again = A.Agent(3, 1, cfg)
-    again.critic_target.from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
-    again._target_q(z)
+    again.critic_targets[0].from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
+    again.td_target(torch.zeros(len(z), 1), z, torch.zeros(len(z), 1))
     assert torch.equal(seen[0], seen[1])  # the same seed draws the same noise
 
 
@@ -375,18 +375,18 @@ def test_soft_update_tau_one_copies_tau_zero_keeps():
                                                  agent.actor.parameters(), strict=True))
     # The critic's target moves too: tau 0.5 lands halfway between it and the critic.
     with torch.no_grad():
-        agent.critic.fc3.weight.add_(2.0)
-    target_before = agent.critic_target.fc3.weight.clone()
+        agent.critics[0].fc3.weight.add_(2.0)
+    target_before = agent.critic_targets[0].fc3.weight.clone()
     agent.soft_update(0.5)
-    assert torch.allclose(agent.critic_target.fc3.weight, (target_before + agent.critic.fc3.weight) / 2)
-    assert not torch.equal(agent.critic_target.fc3.weight, target_before)
+    assert torch.allclose(agent.critic_targets[0].fc3.weight, (target_before + agent.critics[0].fc3.weight) / 2)
+    assert not torch.equal(agent.critic_targets[0].fc3.weight, target_before)
 
 
 def test_terminal_cuts_bootstrap_truncation_does_not():
     agent = A.Agent(3, 1, DDPG(seed=0, gamma=0.9, actor_units=(8, 8), critic_units=(8, 8)))
     with torch.no_grad():
-        agent.critic_target.fc3.weight.zero_()
-        agent.critic_target.fc3.bias.fill_(10.0)  # Q' = 10 everywhere
+        agent.critic_targets[0].fc3.weight.zero_()
+        agent.critic_targets[0].fc3.bias.fill_(10.0)  # Q' = 10 everywhere
     s = torch.zeros(2, 3)
     target = agent.td_target(torch.ones(2, 1), s, torch.tensor([[1.0], [0.0]]))
     assert target[0, 0] == pytest.approx(1.0)  # terminal: r only
@@ -428,17 +428,17 @@ def test_save_then_load_restores_every_learning_network(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.learn(agent.memory.sample(64))
+        agent.update(agent.standardised(agent.memory.sample(64)))
     agent.soft_update(1.0)  # the targets equal their networks, as load() leaves them
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
     fresh = A.Agent(33, 4, A.DDPGConfig(seed=1, relabel_share=0.0))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
     assert_same_networks(fresh, agent)
-    # The loaded weights are the ones learn() steps (loading kept them in the optimisers' flat vectors).
-    before = copy.deepcopy(fresh.critic2.state_dict())
+    # The loaded weights are the ones update() steps (loading kept them in the optimisers' flat vectors).
+    before = copy.deepcopy(fresh.critics[1].state_dict())
     fill(fresh.memory, 200, np.random.default_rng(2))
-    fresh.learn(fresh.memory.sample(64))
-    assert not torch.equal(before["fc2.weight"], fresh.critic2.fc2.weight)
+    fresh.update(fresh.standardised(fresh.memory.sample(64)))
+    assert not torch.equal(before["fc2.weight"], fresh.critics[1].fc2.weight)
     one = A.Agent(33, 4, A.DDPGConfig(seed=0, relabel_share=0.0, twin_critics=False))
     with pytest.raises(ValueError, match=r"(?s)c.pth.*does not fit 1 Critic\(s\).*Unexpected key"):
         one.load(tmp_path / "a.pth", tmp_path / "c.pth")
@@ -450,18 +450,18 @@ def test_save_load_same_actions(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.learn(agent.memory.sample(64))
+        agent.update(agent.standardised(agent.memory.sample(64)))
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
     fresh = A.Agent(33, 4, DDPG(seed=1))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
     s = np.random.default_rng(2).normal(size=(10, 33)).astype(np.float32)
     assert np.array_equal(fresh.act(s, add_noise=False), agent.act(s, add_noise=False))
-    assert torch.equal(fresh.critic.obs_mean, agent.critic.obs_mean)
+    assert torch.equal(fresh.critics[0].obs_mean, agent.critics[0].obs_mean)
     assert not list(tmp_path.glob("*.tmp"))  # written to a temporary file, then renamed
-    # learn() standardises every batch with the actor's statistics: load keeps all four networks on them.
+    # step() standardises every batch with the actor's statistics: load keeps all four networks on them.
     actor_only = A.Agent(33, 4, DDPG(seed=1))
     actor_only.load(tmp_path / "a.pth")
-    for net in (actor_only.actor_target, actor_only.critic, actor_only.critic_target):
+    for net in (actor_only.actor_target, actor_only.critics[0], actor_only.critic_targets[0]):
         assert torch.equal(net.obs_mean, agent.actor.obs_mean) and torch.equal(net.obs_std, agent.actor.obs_std)
 
 
@@ -473,7 +473,7 @@ def test_bad_checkpoints_raise_clear_errors(tmp_path):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="junk.pth.*not a PyTorch checkpoint"):
         agent.load(junk)
-    torch.save(agent.critic.state_dict(), tmp_path / "critic.pth")
+    torch.save(agent.critics[0].state_dict(), tmp_path / "critic.pth")
     with pytest.raises(ValueError, match="(?s)critic.pth.*does not fit Actor.*Missing key"):
         agent.load(tmp_path / "critic.pth")
     torch.save(Actor(33, 4, 0, fc1_units=64).state_dict(), tmp_path / "small.pth")
