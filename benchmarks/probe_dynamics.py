@@ -29,6 +29,7 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from random_play import parse_dynamics_args
 from reproduce_report import UniformOUNoise
 
 import agent as A
@@ -107,16 +108,7 @@ def probe(dynamics: str, episodes: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--dynamics", nargs="+", default=list(reacher_env.DYNAMICS),
-                        help="keys of reacher_env.DYNAMICS, or probes between them ('damped:joint_damping=40')")
-    parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
-    args = parser.parse_args()
-    if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
-    try:
-        [reacher_env.make_dynamics(d) for d in args.dynamics]
-    except ValueError as e:
-        parser.error(str(e))
+    args = parse_dynamics_args(parser, min_episodes=1)
     for dynamics in args.dynamics:
         policies_out = probe(dynamics, args.episodes)
         print(f"{dynamics}:")

@@ -100,19 +100,25 @@ def fit(scores: list[float] | np.ndarray, public: tuple[float, ...] = PUBLIC_RAN
             "typical_median": round(float(np.median(med)), 3), "typical_max": round(float(np.median(top)), 3)}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=300)
+def parse_dynamics_args(parser: argparse.ArgumentParser, min_episodes: int) -> argparse.Namespace:
+    """``parser``'s arguments with ``--dynamics`` (keys or probes, checked), ``--episodes`` and ``--results``."""
     parser.add_argument("--dynamics", nargs="+", default=list(reacher_env.DYNAMICS),
                         help="keys of reacher_env.DYNAMICS, or probes between them ('damped:joint_damping=40')")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args()
-    if args.episodes < 2:
-        parser.error("--episodes must be >= 2")
+    if args.episodes < min_episodes:
+        parser.error(f"--episodes must be >= {min_episodes}")
     try:
         [reacher_env.make_dynamics(d) for d in args.dynamics]
     except ValueError as e:
         parser.error(str(e))
+    return args
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=300)
+    args = parse_dynamics_args(parser, min_episodes=2)
     for dynamics in args.dynamics:
         scores = play(dynamics, args.episodes)
         fits = {str(arms): fit(scores, arms=arms) for arms in (1, 20)}
