@@ -215,7 +215,7 @@ OBS_LAYOUT: tuple[ObsField, ...] = (
     ObsField("hand_pos", 29, 32, "hand position x, y, z", "length"),
     ObsField("goal_speed", 32, 33, "goal speed (``goal_speed * u``)", "degrees/tick"),
 )
-"""The 33 observation columns, in order, as the class docstrings' tables list them (a test checks)."""
+"""The 33 observation columns, in order; ReacherEnv's docstring renders its table from them."""
 OBS = {f.name: slice(f.start, f.stop) for f in OBS_LAYOUT}
 """Each block's columns by name, e.g. ``obs[..., OBS["hand_pos"]]``."""
 
@@ -930,6 +930,13 @@ UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
 :class:`ReacherEnv`'s docstring and Report.md's appendix B (:func:`differences_table`)."""
 
 
+def observation_table() -> str:
+    """:data:`OBS_LAYOUT` as a Markdown table: index, meaning, unit."""
+    cols = [f"{f.start}" if f.stop - f.start == 1 else f"{f.start}-{f.stop - 1}" for f in OBS_LAYOUT]
+    return "\n".join(["| index | meaning | unit |", "|---|---|---|",
+                      *(f"| {c} | {f.meaning} | {f.unit} |" for c, f in zip(cols, OBS_LAYOUT, strict=True))])
+
+
 def differences_table() -> str:
     """:data:`UNITY_DIFFERENCES` as a Markdown table."""
     return "\n".join(["| what | Unity ML-Agents 0.4 | here |", "|---|---|---|",
@@ -1017,19 +1024,7 @@ class ReacherEnv(_ArmsEnv, gym.Env):
     ``Box(-inf, inf, (33,), float32)``. Positions are relative to the shoulder,
     vectors in world axes:
 
-    | index | meaning                                         | unit         |
-    |-------|-------------------------------------------------|--------------|
-    | 0-2   | upper arm centre position x, y, z               | length       |
-    | 3-6   | upper arm orientation quaternion w, x, y, z     | -            |
-    | 7-9   | upper arm angular velocity x, y, z              | rad/s        |
-    | 10-12 | upper arm centre linear velocity x, y, z        | length/s     |
-    | 13-15 | lower arm centre position x, y, z               | length       |
-    | 16-19 | lower arm orientation quaternion w, x, y, z     | -            |
-    | 20-22 | lower arm angular velocity x, y, z              | rad/s        |
-    | 23-25 | lower arm centre linear velocity x, y, z        | length/s     |
-    | 26-28 | goal centre position x, y, z                    | length       |
-    | 29-31 | hand position x, y, z                           | length       |
-    | 32    | goal speed (``goal_speed * u``)                 | degrees/tick |
+    {observations}
 
     ## Rewards
     0.01 for every physics tick after which the hand touches the goal, summed
@@ -1110,8 +1105,9 @@ class ReacherEnv(_ArmsEnv, gym.Env):
         return obs[0], float(rewards[0]), False, truncated, {}
 
 
-if ReacherEnv.__doc__:  # None under python -OO
-    ReacherEnv.__doc__ = ReacherEnv.__doc__.replace("{differences}", "\n    ".join(differences_table().splitlines()))
+if ReacherEnv.__doc__:  # None under python -OO; the tables come from the data they describe
+    for _name, _table in (("{observations}", observation_table()), ("{differences}", differences_table())):
+        ReacherEnv.__doc__ = ReacherEnv.__doc__.replace(_name, "\n    ".join(_table.splitlines()))
 
 
 class ReacherVectorEnv(_ArmsEnv, VectorEnv):

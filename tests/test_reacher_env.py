@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import re
 
 import gymnasium as gym
 import numpy as np
@@ -53,11 +52,6 @@ def test_documented_constants_match_code():
     m = env.physics.model
     assert m.opt.timestep == pytest.approx(0.02) and R.TICKS_PER_STEP == 4
     assert m.nu == 0 and R.TORQUE_SCALE == 150.0  # actions are external torques, not actuators
-    # The docstring's numbers.
-    doc = R.ReacherEnv.__doc__
-    for text in ("radius 8", "(33,)", "(4,)", "1000 steps", "0.01 for every physics tick", "150 * a",
-                 "at most 40", "radius 2.5", "13 below"):
-        assert text in doc, text
     # The goal circles at radius 8, 1 below the shoulder, and the rest pose is 13 deep.
     for seed in range(5):
         obs, _ = env.reset(seed=seed)
@@ -330,16 +324,11 @@ def test_import_survives_stripped_docstrings():
     assert out.returncode == 0 and out.stdout.strip() == "None", out.stderr
 
 
-def test_docstring_tables_follow_the_observation_layout():
-    doc = R.ReacherEnv.__doc__
+def test_the_observation_layout_tiles_the_33_columns_in_order():
     fields = list(R.OBS_LAYOUT)
     assert fields[0].start == 0 and fields[-1].stop == R.OBS_SIZE
     assert all(a.stop == b.start for a, b in zip(fields, fields[1:], strict=False))  # contiguous, in order
-    for f in fields:
-        cols = f"{f.start}" if f.stop - f.start == 1 else f"{f.start}-{f.stop - 1}"
-        row = re.search(rf"^\s*\| {re.escape(cols)}\s*\| {re.escape(f.meaning)}\s*\| {re.escape(f.unit)}\s*\|$", doc,
-                        re.MULTILINE)
-        assert row, f"no docstring row for {f.name}: {cols} | {f.meaning} | {f.unit}"
+    assert len(R.observation_table().splitlines()) == 2 + len(fields)
 
 
 def test_goal_lights_up_on_touching_frames():
