@@ -540,22 +540,6 @@ def headline_text(data: dict) -> str:
                else "."))
 
 
-def task_text() -> str:
-    """Section 1's list: the observation, action, reward and bar, from reacher_env's constants."""
-    import reacher_env as R
-
-    return (f"- **Observation**: {R.OBS_SIZE} numbers: each segment's position, orientation quaternion, angular "
-            "velocity and velocity, then the goal's position, the hand's position and the goal's speed "
-            "(`reacher_env.OBS_LAYOUT`).\n"
-            f"- **Action**: {R.ACTION_SIZE} numbers in [-1, 1], each times {R.TORQUE_SCALE:g} a world-frame torque "
-            "on a segment (upper arm about x and y, lower arm about x and y).\n"
-            f"- **Reward**: {R.REWARD_PER_TICK:g} for every physics tick in which the hand touches the goal; "
-            f"{R.TICKS_PER_STEP} ticks a step, so at most {R.MAX_STEP_REWARD:g} a step and "
-            f"{R.MAX_EPISODE_REWARD:g} an episode of {R.MAX_EPISODE_STEPS} steps.\n"
-            f"- **Solved**: the mean score over {agent.SOLVED_WINDOW} consecutive episodes reaches "
-            f"{agent.SOLVED_SCORE:g}; \"solved at N\": N is the first episode where it does (`agent.solved_at`).")
-
-
 def algorithm_text() -> str:
     """Section 2's pseudo-code, with the default's schedule and settings."""
     c = agent.DDPGConfig()
@@ -577,34 +561,6 @@ def algorithm_text() -> str:
             "            update mu to maximise Q1(s, mu(s))\n"
             f"            mu' <- {c.tau:g} mu + (1 - {c.tau:g}) mu';  Qi' likewise\n"
             "```")
-
-
-def notebook_text(data: dict) -> str:
-    """Section 4's paragraph: the notebook's run."""
-    nb = data["notebook"]
-    cfg = nb["config"]
-    return (f"The notebook's run (one arm, seed {nb['seed']}, {cfg['learn_updates']} updates of batch "
-            f"{cfg['batch_size']} every {cfg['learn_every']} steps): solved at **{nb['solved_episode']} "
-            f"episodes**, after {nb['solved_minutes']:.2f} minutes of training ({cpu_name(nb['machine'])}, "
-            f"{nb['machine'].split(' with ')[-1]}, alone).")
-
-
-def baselines_text(data: dict) -> str:
-    """Section 1's floor and ceiling: random play and the hand-written controller, from the notebook's run."""
-    nb = data["notebook"]
-    n = nb.get("baseline_episodes", 5)
-    return (f"Over {n} episodes each (the notebook's run), a random policy scores {nb['random_mean']:.2f} and a "
-            f"hand-written Jacobian-transpose controller {nb['controller_mean']:.2f}: 30 is a real bar.")
-
-
-def weights_text(data: dict) -> str:
-    """Section 6's paragraph: which weights were kept and what they score."""
-    nb = data["notebook"]
-    best = max(nb["selection"], key=lambda pair: pair[1])
-    return (f"`train` kept the weights whose greedy policy scored best on 20 selection episodes, measured every 10 "
-            f"episodes: those of episode {nb['checkpoint_episode']} ({best[1]:.2f} there). Loaded with "
-            f"`weights_only=True` into a fresh Actor, without noise, they score **{nb['eval_mean']:.2f}** (std "
-            f"{nb['eval_std']:.2f}) on 100 unseen episodes; a test requires 30 on 100 others.")
 
 
 def schedules_text(data: dict) -> str:
@@ -651,18 +607,6 @@ def ablation_text(data: dict) -> str:
             f"{either['seed']} stalled at a best trailing mean of {either['best_mean100']:.2f}); without relabelling "
             f"{solved[3]}, without any addition {solved[4]}. Relabelling carries the method; twin critics and goals "
             "near the hand each made up for the other on these seeds.")
-
-
-def compare_text(data: dict) -> str:
-    """The sentence under the published results: where the evaluation seeds' medians fall."""
-    runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
-    one = summarise(runs)
-    before = sum(e["solved_episode"] is not None and e["solved_episode"] < 197 for e in runs)
-    within = "within" if 100 <= twenty["median_episodes"] <= 132 else "outside"
-    return (f"Over the evaluation seeds, our one-arm median of {fmt(one['median_episodes'])} episodes is "
-            f"{1 - one['median_episodes'] / 264:.0%} below the original report's 264, and {before} of "
-            f"{one['runs']} seeds solved before the best public one-arm result (197); twenty arms' median of "
-            f"{fmt(twenty['median_episodes'])} is {within} the public range (100 to 132).")
 
 
 def _solved(runs: list[dict]) -> int:
@@ -879,10 +823,9 @@ def physics_table() -> str:
 
 def texts(data: dict) -> dict[str, str]:
     """Every generated paragraph by name."""
-    return {"lead": headline_text(data), "task": task_text(), "baselines": baselines_text(data),
-            "algorithm": algorithm_text(), "notebook": notebook_text(data), "weights": weights_text(data),
+    return {"lead": headline_text(data), "algorithm": algorithm_text(),
             "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
-            "compare": compare_text(data), "speed_text": speed_text(data), "profile": profile_text(data),
+            "speed_text": speed_text(data), "profile": profile_text(data),
             "report_preset_text": report_preset_text(), "budget_text": budget_text(),
             "dynamics_text": dynamics_text(data), "reproduce_text": reproduce_text(data)}
 
@@ -935,12 +878,51 @@ PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, PREVIOUS_1ARM],
 """The report's seed plots: file name, rows and title."""
 
 
+OUTSIDE_FIGURES: dict[str, tuple[float | str, str]] = {
+    "original_solved": (264, "the report this project follows: solved at 264 episodes (../shared/reference.md)"),
+    "best_public_1arm": (197, "Muhsinka/Reacher: one arm, DDPG, 197 episodes (../shared/reference.md)"),
+    "public_20arm_low": (100, "Zartris/TD3_continuous_control: 20 arms, TD3, 100 (../shared/reference.md)"),
+    "public_20arm_high": (132, "danielnbarbosa/angela: 20 arms, DDPG, 132 (../shared/reference.md)"),
+}
+"""Figures from outside this project's runs that sentences quote, each with its source."""
+
+
 def figures(data: dict) -> dict[str, str]:
     """Every figure that a sentence of Report.md quotes, by name, as the sentence shows it."""
+    import reacher_env as R
+
     random = {d: data[f"random_play/{d}"] for d in reacher_env.DYNAMICS}
     pub = np.asarray(PUBLIC_RANDOM)
     made = {"public_random_median": f"{np.median(pub):.2f}", "public_random_max": f"{pub.max():.2f}",
             "fit_level": f"{FIT_LEVEL:g}"}
+    made.update({name: f"{value:g}" if isinstance(value, float) else str(value)
+                 for name, (value, _) in OUTSIDE_FIGURES.items()})
+    # Section 1: the task, from reacher_env's and agent's constants.
+    made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
+                reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
+                max_step_reward=f"{R.MAX_STEP_REWARD:g}", max_episode_reward=f"{R.MAX_EPISODE_REWARD:g}",
+                episode_steps=str(R.MAX_EPISODE_STEPS), solved_window=str(agent.SOLVED_WINDOW),
+                solved_score=f"{agent.SOLVED_SCORE:g}")
+    # The notebook's run: its baselines, its training and its weights.
+    nb = data["notebook"]
+    cfg, best = nb["config"], max(nb["selection"], key=lambda pair: pair[1])
+    made.update(nb_baseline_episodes=str(nb["baseline_episodes"]), nb_random=f"{nb['random_mean']:.2f}",
+                nb_controller=f"{nb['controller_mean']:.2f}", nb_seed=str(nb["seed"]),
+                nb_updates=str(cfg["learn_updates"]), nb_batch=str(cfg["batch_size"]),
+                nb_every=str(cfg["learn_every"]), nb_solved=str(nb["solved_episode"]),
+                nb_minutes=f"{nb['solved_minutes']:.2f}", nb_cpu=cpu_name(nb["machine"]),
+                nb_threads=nb["machine"].split(" with ")[-1], nb_checkpoint=str(nb["checkpoint_episode"]),
+                nb_selection=f"{best[1]:.2f}", nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
+                nb_eval_episodes=str(nb["eval_episodes"]))
+    # How the evaluation seeds compare with the published results.
+    runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
+    one = summarise(runs)
+    original, best_public = OUTSIDE_FIGURES["original_solved"][0], OUTSIDE_FIGURES["best_public_1arm"][0]
+    made.update(eval_1arm_median=fmt(one["median_episodes"]), eval_1arm_runs=str(one["runs"]),
+                eval_1arm_below_original=f"{1 - one['median_episodes'] / original:.0%}",
+                eval_1arm_before_best_public=str(sum(e["solved_episode"] is not None
+                                                     and e["solved_episode"] < best_public for e in runs)),
+                eval_20arm_median=fmt(twenty["median_episodes"]))
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):

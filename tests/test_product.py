@@ -216,7 +216,8 @@ def test_goal_speed_diagnostic_scored_the_committed_actor():
 @pytest.mark.audit
 def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
-    assert len(main) <= 12_000, len(main)
+    read = re.sub(r"<!--.*?-->", "", main)  # what a reviewer reads: the generator's markers are invisible
+    assert len(read) <= 12_000, len(read)
     assert not re.search(r"\b[A-Z][A-Z_]{5,}\b(?!`)", REPORT.replace("README", "")), "a placeholder is left"
 
 
