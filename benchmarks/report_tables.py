@@ -456,6 +456,8 @@ def tables(data: dict) -> dict[str, str]:
         "reproduce_summary": reproduce_summary_table(data),
         "template_probes": template_probe_table(data),
         "course_recipes": course_table(data),
+        "algorithm": algorithm_text(),
+        "profile": profile_table(data),
         "physics_rule": physics_rule_table(data),
         "random_play": random_play_table(data),
     }
@@ -716,37 +718,13 @@ def _harness_sentence(data: dict) -> str:
             f"({after['episodes_per_hour'] / before['episodes_per_hour']:.2f}x).")
 
 
-def profile_text(data: dict) -> str:
+def profile_table(data: dict) -> str:
     """The profile's top rows (torch.profiler), as a table."""
-    e = data[SPEED_KEY]
-    lines = [f"The profile of the default's learning phases (`{SPEED_KEY}`, torch.profiler's self CPU time, which "
-             "adds the profiler's own cost to each call):", "",
-             "| op | input shapes | calls an update | us an update | share |", "|---|---|---|---|---|"]
-    for r in e["profile"]:
+    lines = ["| op | input shapes | calls an update | us an update | share |", "|---|---|---|---|---|"]
+    for r in data[SPEED_KEY]["profile"]:
         lines.append(f"| `{r['op']}` | {r['shapes']} | {r['calls_per_update']:g} | {r['us_per_update']:.0f} "
                      f"| {r['share']:.1%} |")
     return "\n".join(lines)
-
-
-def report_preset_text() -> str:
-    """Appendix A's description of the ``report`` preset, from its config."""
-    r = agent.DDPGConfig.report()
-    return (f"The original report's settings (the `report` preset, `DDPGConfig.report()`: {r.learn_updates} updates "
-            f"of batch {r.batch_size} every {r.learn_every} steps, constant sigma {r.ou_sigma:g}, raw observations, "
-            "learning from the first full batch; where the report's text and table disagree we took the text), and "
-            "probes of why it stalls: each gives it one of the `ddpg` preset's settings, on seed 0:")
-
-
-def budget_text() -> str:
-    """Appendix A's caption of the budget table, with the targets it measures against."""
-    import bench_budget
-
-    t = bench_budget.TARGET_MINUTES
-    return ("What a whole training episode costs (`benchmarks/bench_budget.py`: alone, one torch thread, the fastest "
-            "of its timed episodes, the variants in turns), and the episodes the target's minutes afford at that "
-            f"cost (the targets: a median of {t[1]:g} minutes to solve one arm, {t[20]:g} for twenty, on a 2-core "
-            "machine):")
-
 
 PROBE_POLICIES = {
     "random uniform": "random, U(-1, 1) each step",
@@ -823,10 +801,9 @@ def physics_table() -> str:
 
 def texts(data: dict) -> dict[str, str]:
     """Every generated paragraph by name."""
-    return {"lead": headline_text(data), "algorithm": algorithm_text(),
+    return {"lead": headline_text(data),
             "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
-            "speed_text": speed_text(data), "profile": profile_text(data),
-            "report_preset_text": report_preset_text(), "budget_text": budget_text(),
+            "speed_text": speed_text(data),
             "dynamics_text": dynamics_text(data), "reproduce_text": reproduce_text(data)}
 
 
@@ -897,6 +874,12 @@ def figures(data: dict) -> dict[str, str]:
             "fit_level": f"{FIT_LEVEL:g}"}
     made.update({name: f"{value:g}" if isinstance(value, float) else str(value)
                  for name, (value, _) in OUTSIDE_FIGURES.items()})
+    import bench_budget
+
+    r = agent.DDPGConfig.report()
+    made.update(report_updates=str(r.learn_updates), report_batch=str(r.batch_size), report_every=str(r.learn_every),
+                report_sigma=f"{r.ou_sigma:g}", target_minutes_1arm=f"{bench_budget.TARGET_MINUTES[1]:g}",
+                target_minutes_20arm=f"{bench_budget.TARGET_MINUTES[20]:g}", profile_key=SPEED_KEY)
     # Section 1: the task, from reacher_env's and agent's constants.
     made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
                 reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
