@@ -880,6 +880,9 @@ def figures(data: dict) -> dict[str, str]:
     made.update(report_updates=str(r.learn_updates), report_batch=str(r.batch_size), report_every=str(r.learn_every),
                 report_sigma=f"{r.ou_sigma:g}", target_minutes_1arm=f"{bench_budget.TARGET_MINUTES[1]:g}",
                 target_minutes_20arm=f"{bench_budget.TARGET_MINUTES[20]:g}", profile_key=SPEED_KEY)
+    lower = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS["unity"]).model.body("lower_arm_0")
+    shift = -(lower.ipos[2] + R.LOWER_ARM_CENTRE - R.ELBOW_DEPTH)  # below the capsule's centre, toward the hand
+    made.update(unity_com_shift=f"{shift:.2f}", tick=f"{R.TICK:g}")
     # Section 1: the task, from reacher_env's and agent's constants.
     made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
                 reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
