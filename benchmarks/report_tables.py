@@ -919,12 +919,21 @@ def figures(data: dict) -> dict[str, str]:
         made[f"{name}_solved"] = str(_solved(runs))
         made[f"{name}_best"] = f"{max(max(e['scores']) for e in runs):.2f}"
         made[f"{name}_best_mean"] = f"{max(e['best_mean100'] for e in runs):.2f}"
-    for d, e in random.items():
+    for r in physics_rows(data):
+        short = PHYSICS_NAMES.get(r["dynamics"], r["dynamics"])
+        made[f"rule_{short}_runs"] = str(len(r["runs"]))
+        made[f"rule_{short}_reached"] = str(r["reached"])
+        made[f"rule_{short}_best100"] = f"{r['best100']:.2f}"
+    made.update(page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
+    for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
+                                    if f"random_play/{p}" in data)]:
+        d = PHYSICS_NAMES.get(d, d)
         made[f"random_episodes_{d}"] = str(len(e["scores"]))
         made[f"random_mean_{d}"] = f"{np.mean(e['scores']):.2f}"
         made[f"random_median_{d}"] = f"{np.median(e['scores']):.2f}"
         made[f"random_p_low_{d}"] = f"{e['fit']['1']['p_low']:.3f}"
         made[f"random_p_low20_{d}"] = f"{e['fit']['20']['p_low']:.3f}"
+        made[f"random_p_high_{d}"] = f"{e['fit']['1']['p_high']:.3f}"
     return made
 
 
