@@ -750,50 +750,6 @@ def dynamics_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-def dynamics_text(data: dict) -> str:
-    """Appendix B's account of Unity's dynamics: what the option builds, and what the probes measured on it."""
-    import reacher_env as R
-
-    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    n = d["random uniform"]["episodes"]
-    public = np.array(PUBLIC_RANDOM)
-    return (f"`dynamics=\"unity\"` builds the prefab's arm: no joint damping, angular drag {R.ANGULAR_DRAG:g} (a "
-            f"time constant of {1 / R.ANGULAR_DRAG:g} s), each segment's world angular speed at most "
-            f"{R.MAX_JOINT_SPEED:g} rad/s, and the hand's sphere in the lower segment's mass. MuJoCo's Euler "
-            "integrator holds it through 100,000 steps of bang-bang torques (a test). Over "
-            f"{n} episodes of each policy (`benchmarks/probe_dynamics.py`), random play scores "
-            f"{u['random gaussian']['mean']:.2f} on it with the course notebooks' Gaussian actions, against "
-            f"{d['random gaussian']['mean']:.2f} on the damped arm; ten public notebooks print {public.min():.1f} to "
-            f"{public.max():.1f} on the Unity build (median {np.median(public):.2f}). Undamped, the arm flails high "
-            f"(the hand's mean height {u['random gaussian']['hand_height']:.1f} against "
-            f"{d['random gaussian']['hand_height']:.1f}; the goal circles at -1). The template's noise alone "
-            "(uniform increments, sigma 0.1) drifts to a mean of sigma / 2 / theta = 0.33 on every torque, so the hand "
-            "stays "
-            f"at a height of {d['OU template 0.1']['hand_height']:.1f} and {u['OU template 0.1']['hand_height']:.1f}, "
-            "above the goal's circle, "
-            f"and touches the goal in {d['OU template 0.1']['any_reward']:.0%} and "
-            f"{u['OU template 0.1']['any_reward']:.0%} of episodes. With sigma 0.01 (the report's table) the hand "
-            "never leaves the bottom on either. The best controller of a small grid of gains scores "
-            f"{d['controller']['mean']:.2f} on the damped arm and {u['controller']['mean']:.2f} on Unity's. "
-            + _default_on_unity(data) + " The "
-            "table's other differences (the axes, the quaternions' order, the hand's position in the observation, "
-            "the joints, the goal's turntable) were not measured against the original. Everything the agent sees "
-            "and earns keeps the original's layout and scale, so the bar of 30 carries over.")
-
-
-def _default_on_unity(data: dict) -> str:
-    """The sentence on the project's default trained on Unity's dynamics."""
-    runs = sorted(_runs(data, DEFAULT_UNITY_1ARM), key=lambda e: e["seed"])
-    damped_runs = _runs(data, DEFAULT_1ARM)
-    damped = summarise(damped_runs)
-    bests = ", ".join(f"{e['best_mean100']:.2f}" for e in runs)
-    evals = ", ".join(f"{e['eval_mean']:.2f}" for e in runs)
-    return (f"The project's default DDPG on Unity's dynamics solved {summarise(runs)['solved']} of {len(runs)} "
-            f"seeds ({_seeds_text(runs)}) within {runs[0]['budget']} episodes (best trailing means {bests}; "
-            f"greedy, at the end, {evals}), where on the damped arm it solved {damped['solved']} of "
-            f"{damped['runs']} (seeds {_seeds_text(damped_runs)}).")
-
-
 def physics_table() -> str:
     """Appendix B: how our arm differs from the Unity one (``reacher_env.UNITY_DIFFERENCES``)."""
     return reacher_env.differences_table()
@@ -804,7 +760,7 @@ def texts(data: dict) -> dict[str, str]:
     return {"lead": headline_text(data),
             "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
             "speed_text": speed_text(data),
-            "dynamics_text": dynamics_text(data), "reproduce_text": reproduce_text(data)}
+"reproduce_text": reproduce_text(data)}
 
 
 def blocks(data: dict) -> dict[str, str]:
@@ -883,6 +839,25 @@ def figures(data: dict) -> dict[str, str]:
     lower = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS["unity"]).model.body("lower_arm_0")
     shift = -(lower.ipos[2] + R.LOWER_ARM_CENTRE - R.ELBOW_DEPTH)  # below the capsule's centre, toward the hand
     made.update(unity_com_shift=f"{shift:.2f}", tick=f"{R.TICK:g}")
+    # Appendix B: the policies on each dynamics, and the default on Unity's.
+    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
+    made.update(angular_drag=f"{R.ANGULAR_DRAG:g}", drag_time=f"{1 / R.ANGULAR_DRAG:g}",
+                max_speed=f"{R.MAX_JOINT_SPEED:g}", probe_episodes=str(d["random uniform"]["episodes"]))
+    for tag, policies in (("d", d), ("u", u)):
+        made[f"{tag}_random"] = f"{policies['random gaussian']['mean']:.2f}"
+        made[f"{tag}_random_height"] = f"{policies['random gaussian']['hand_height']:.1f}"
+        made[f"{tag}_template_height"] = f"{policies['OU template 0.1']['hand_height']:.1f}"
+        made[f"{tag}_template_touch"] = f"{policies['OU template 0.1']['any_reward']:.0%}"
+        made[f"{tag}_controller"] = f"{policies['controller']['mean']:.2f}"
+    made.update(public_random_min=f"{pub.min():.1f}", public_random_max1=f"{pub.max():.1f}")
+    on_unity = sorted(_runs(data, DEFAULT_UNITY_1ARM), key=lambda e: e["seed"])
+    damped_runs = _runs(data, DEFAULT_1ARM)
+    made.update(default_unity_solved=str(_solved(on_unity)), default_unity_runs=str(len(on_unity)),
+                default_unity_seeds=_seeds_text(on_unity), default_unity_budget=str(on_unity[0]["budget"]),
+                default_unity_bests=", ".join(f"{e['best_mean100']:.2f}" for e in on_unity),
+                default_unity_evals=", ".join(f"{e['eval_mean']:.2f}" for e in on_unity),
+                default_damped_solved=str(_solved(damped_runs)), default_damped_runs=str(len(damped_runs)),
+                default_damped_seeds=_seeds_text(damped_runs))
     # Section 1: the task, from reacher_env's and agent's constants.
     made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
                 reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
