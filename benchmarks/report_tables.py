@@ -81,7 +81,7 @@ FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
 
 
 # The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
-COURSE_VARIANTS = {"benchmark": "benchmark, Gaussian noise", "benchmark_template_noise": "benchmark, template's noise",
+COURSE_VARIANTS = {"benchmark": "benchmark, per-arm noise", "benchmark_template_noise": "benchmark, one draw",
                    "template": "template, one arm"}
 """The course recipes the report shows, by ``reproduce_report`` variant, in its order."""
 COURSE_AT = (25, 50, 75, 100)
@@ -109,8 +109,8 @@ def course_rows(data: dict) -> list[Row]:
 
 def course_table(data: dict) -> str:
     """Section 5: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
-    head = " | ".join(f"score at {a}" for a in COURSE_AT)
-    lines = [f"| recipe (dynamics) | arms | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 4) + "|"]
+    head = " | ".join(f"at {a}" for a in COURSE_AT)
+    lines = [f"| recipe (dynamics) | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 3) + "|"]
     for row in course_rows(data):
         runs = sorted(load_entries(data, row.keys), key=lambda e: e["seed"])
         cells = [", ".join(f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for e in runs)
@@ -118,9 +118,9 @@ def course_table(data: dict) -> str:
         solved = [str(e["solved_episode"]) for e in runs if e["solved_episode"] is not None]
         within = max(e["budget"] for e in runs)
         outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
-        lines.append(f"| {row.name} | {row.arms} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
+        lines.append(f"| {row.name} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
     page = " | ".join(BENCHMARK_PAGE["at"][a] for a in COURSE_AT)
-    lines.append(f"| benchmark, published (Unity) | 20 | one run | {page} "
+    lines.append(f"| benchmark, published (Unity) | one run | {page} "
                  f"| {BENCHMARK_PAGE['solved']} |")
     return "\n".join(lines)
 
