@@ -99,8 +99,7 @@ def course_rows(data: dict) -> list[Row]:
     for variant in COURSE_VARIANTS:
         recipe = COURSE_RECIPES[variant]
         for dynamics in reacher_env.DYNAMICS:
-            prefix = f"reproduce/{variant}/{dynamics}/"
-            keys = sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
+            keys = _seed_keys(data, f"reproduce/{variant}/{dynamics}/")
             if keys:
                 rows.append(Row(f"{COURSE_VARIANTS[variant]} ({dynamics})", keys, arms=recipe.arms,
                                 fields=dict(recipe.fields), dynamics=dynamics))
@@ -125,12 +124,21 @@ def course_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": "Unity's arm with hinge damping 20 and armature 1",
-                  "damped:joint_damping=40": "the damped arm with hinge damping 40"}
-"""The dynamics probed between the damped arm and Unity's (issue: does the benchmark recipe learn on any?),
-chosen because random play on them fits the public figures; with their names in the report."""
-PHYSICS_NAMES = {"unity:joint_damping=20,joint_armature=1": "unity_damping20", "damped:joint_damping=40": "damping40"}
-"""Each probe's short name in figure names."""
+PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": ("Unity's arm with hinge damping 20 and armature 1",
+                                                             "unity_damping20"),
+                  "damped:joint_damping=40": ("the damped arm with hinge damping 40", "damping40")}
+"""The dynamics probed between the damped arm and Unity's (does the benchmark recipe learn on any?), chosen
+because random play on them fits the public figures: each spec's name in the report and in figure names."""
+
+
+def _short(dynamics: str) -> str:
+    """A dynamics' name in figure names: its key, or a probe's short name."""
+    return PHYSICS_PROBES[dynamics][1] if dynamics in PHYSICS_PROBES else dynamics
+
+
+def _seed_keys(data: dict, prefix: str) -> list[str]:
+    """The keys ``<prefix>seed<N>`` of ``data``, by seed."""
+    return sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
 PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
 """The rule, stated before the probes ran: a dynamics becomes the default if (a) the benchmark recipe scores at
 least 30 in an episode by episode 100 on most seeds, (b) random play fits the public ten, and (c) the
@@ -141,20 +149,21 @@ def physics_rows(data: dict) -> list[dict]:
     """Each dynamics the benchmark recipe ran on, against the rule's three criteria (section 5's decision)."""
     rows = []
     for dynamics in [*reacher_env.DYNAMICS, *PHYSICS_PROBES]:
-        keys = sorted(k for k in data if k.startswith(f"reproduce/benchmark/{dynamics}/"))
+        keys = _seed_keys(data, f"reproduce/benchmark/{dynamics}/")
         if not keys:
             continue
         runs = load_entries(data, keys)
-        reached = sum(max(e["scores"][:PHYSICS_RULE_EPISODE]) >= PHYSICS_RULE_SCORE for e in runs)
+        best = [max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs]  # each run's best episode by then
+        reached = sum(b >= PHYSICS_RULE_SCORE for b in best)
         random = data.get(f"random_play/{dynamics}")
         probe = data.get(f"dynamics/{dynamics}")
         controller = probe["policies"]["controller"]["mean"] if probe else None
         a = reached > len(runs) / 2
         b = bool(random and random["fit"]["1"]["fits"])
         c = controller is not None and controller >= PHYSICS_RULE_CONTROLLER
-        rows.append({"dynamics": dynamics, "name": PHYSICS_PROBES.get(dynamics, dynamics), "runs": runs,
-                     "reached": reached, "random": random, "controller": controller, "a": a, "b": b, "c": c,
-                     "best100": max(max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs)})
+        name = PHYSICS_PROBES[dynamics][0] if dynamics in PHYSICS_PROBES else dynamics
+        rows.append({"dynamics": dynamics, "name": name, "runs": runs, "reached": reached, "random": random,
+                     "controller": controller, "a": a, "b": b, "c": c, "best100": max(best)})
     return rows
 
 
@@ -889,20 +898,20 @@ def figures(data: dict) -> dict[str, str]:
     for row in course_rows(data):
         runs = load_entries(data, row.keys)
         variant = row.keys[0].split("/")[1]
-        name = f"{variant}_{PHYSICS_NAMES.get(row.dynamics, row.dynamics)}"
+        name = f"{variant}_{_short(row.dynamics)}"
         made[f"{name}_seeds"] = str(len(runs))
         made[f"{name}_solved"] = str(_solved(runs))
         made[f"{name}_best"] = f"{max(max(e['scores']) for e in runs):.2f}"
         made[f"{name}_best_mean"] = f"{max(e['best_mean100'] for e in runs):.2f}"
     for r in physics_rows(data):
-        short = PHYSICS_NAMES.get(r["dynamics"], r["dynamics"])
+        short = _short(r["dynamics"])
         made[f"rule_{short}_runs"] = str(len(r["runs"]))
         made[f"rule_{short}_reached"] = str(r["reached"])
         made[f"rule_{short}_best100"] = f"{r['best100']:.2f}"
     made.update(page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
     for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
                                     if f"random_play/{p}" in data)]:
-        d = PHYSICS_NAMES.get(d, d)
+        d = _short(d)
         made[f"random_episodes_{d}"] = str(len(e["scores"]))
         made[f"random_mean_{d}"] = f"{np.mean(e['scores']):.2f}"
         made[f"random_median_{d}"] = f"{np.median(e['scores']):.2f}"
