@@ -228,6 +228,24 @@ def touch_distance(goal_size: float = GOAL_SIZE) -> float:
     return goal_size * UNIT_SPHERE_RADIUS + HAND_RADIUS
 
 
+
+def hand_mass_share(dynamics: Dynamics) -> float:
+    """The share of the lower segment's unit mass in its hand: Unity gives a body's mass to its colliders by volume.
+
+    With ``dynamics.hand_in_mass`` off (the damped arm) the hand weighs nothing.
+    """
+    if not dynamics.hand_in_mass:
+        return 0.0
+    capsule_volume = math.pi * SEGMENT_RADIUS**2 * (SEGMENT_LENGTH - 2 * SEGMENT_RADIUS) \
+        + 4 / 3 * math.pi * SEGMENT_RADIUS**3
+    hand_volume = 4 / 3 * math.pi * HAND_RADIUS**3
+    return hand_volume / (capsule_volume + hand_volume)
+
+
+def lower_arm_com_shift(dynamics: Dynamics) -> float:
+    """How far the lower segment's centre of mass lies from its capsule's centre, toward the hand, in length units."""
+    return hand_mass_share(dynamics) * (HAND_DEPTH - LOWER_ARM_CENTRE)
+
 def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = GRAVITY,
                goal_lift: bool = False, dynamics: Dynamics = DYNAMICS[DEFAULT_DYNAMICS]) -> str:
     """Return the MJCF text of ``num_arms`` independent arms, each with its goal.
@@ -260,11 +278,7 @@ def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float =
     lower_centre = LOWER_ARM_CENTRE - ELBOW_DEPTH  # below the elbow
     hand = HAND_DEPTH - ELBOW_DEPTH
     goal_radius = goal_size * UNIT_SPHERE_RADIUS
-    # Unity gives a Rigidbody's mass to its colliders by volume; the hand's sphere is one of the lower segment's.
-    capsule_volume = math.pi * SEGMENT_RADIUS**2 * (SEGMENT_LENGTH - 2 * SEGMENT_RADIUS) \
-        + 4 / 3 * math.pi * SEGMENT_RADIUS**3
-    hand_volume = 4 / 3 * math.pi * HAND_RADIUS**3
-    hand_mass = hand_volume / (capsule_volume + hand_volume) if dynamics.hand_in_mass else 0.0
+    hand_mass = hand_mass_share(dynamics)
     arms, goals, sensors, touches = [], [], [], []
     for i in range(num_arms):
         x = i * ARM_SPACING
@@ -967,6 +981,11 @@ class ArmOptions:
     """Height of rendered frames, pixels."""
 
 
+RESET_OPTIONS = ("goal_speed", "goal_size")
+"""What ``reset(options=...)`` may change, for this and later episodes: the build's reset parameters, which
+``UnityEnvironment.reset(config=...)`` sets."""
+
+
 class _ArmsEnv:
     """What the one-arm and the N-arm env share: the task of N arms built from :class:`ArmOptions`, and drawing."""
 
@@ -981,6 +1000,24 @@ class _ArmsEnv:
                                 max_episode_steps, o.dynamics)
         self.render_mode = o.render_mode
         self._render_size = (o.height, o.width)
+        self._built = (num_arms, max_episode_steps, options)
+
+    def _apply_reset_options(self, options: dict[str, Any] | None) -> None:
+        """Change the goal's size or speed (:data:`RESET_OPTIONS`) from this reset on, as Unity's reset parameters did.
+
+        Raises:
+            ValueError: an option not in :data:`RESET_OPTIONS`, or a value that is not a number.
+        """
+        for key, value in (options or {}).items():
+            if key not in RESET_OPTIONS:
+                raise ValueError(f"{key!r} is not a reset option of this env; expected one of {list(RESET_OPTIONS)}")
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"reset option {key!r} must be a number, got {value!r}")
+        changed = {k: float(v) for k, v in (options or {}).items() if float(v) != getattr(self.task, k)}
+        if changed:  # a new goal size is a new model: rebuild the task (the generators are the env's, kept)
+            num_arms, max_episode_steps, built = self._built
+            self.physics.close()
+            self._build(num_arms, max_episode_steps, {**built, **changed})
 
     @property
     def physics(self) -> ArmPhysics:
@@ -1086,8 +1123,12 @@ class ReacherEnv(_ArmsEnv, gym.Env):
         self._started = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
-        """Hang the arm straight down, draw a new goal; return the observation (33,) and ``{}``."""
+        """Hang the arm straight down, draw a new goal; return the observation (33,) and ``{}``.
+
+        ``options`` may change the goal's size or speed for this and later episodes (:data:`RESET_OPTIONS`).
+        """
         super().reset(seed=seed)
+        self._apply_reset_options(options)
         obs = self.task.reset([self.np_random])
         self._started = True
         if self.render_mode == "human":
@@ -1146,7 +1187,11 @@ class ReacherVectorEnv(_ArmsEnv, VectorEnv):
 
     def reset(self, *, seed: int | list[int] | None = None,
               options: dict | None = None) -> tuple[np.ndarray, dict]:
-        """Reset every arm; an int seed s seeds arm i with s + i. Returns observations (N, 33) and ``{}``."""
+        """Reset every arm; an int seed s seeds arm i with s + i. Returns observations (N, 33) and ``{}``.
+
+        ``options`` may change the goals' size or speed for this and later episodes (:data:`RESET_OPTIONS`).
+        """
+        self._apply_reset_options(options)
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, int):
@@ -1218,8 +1263,6 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
 # --- The course's Unity API ---------------------------------------------------------
 UNITY_BRAIN_NAME = "ReacherBrain"
 """The one brain of the course's Reacher build, as ``env.brain_names[0]`` names it."""
-UNITY_RESET_PARAMETERS = ("goal_speed", "goal_size")
-"""The build's reset parameters, which ``UnityEnvironment.reset(config=...)`` may set."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1353,21 +1396,10 @@ class UnityEnvironment:
             lesson: Unity's curriculum lesson: accepted and ignored.
 
         Raises:
-            ValueError: an unknown reset parameter, or a value that is not a number.
+            ValueError: an unknown reset parameter (:data:`RESET_OPTIONS`), or a value that is not a number.
         """
-        for key, value in (config or {}).items():
-            if key not in UNITY_RESET_PARAMETERS:
-                raise ValueError(f"{key!r} is not a reset parameter of this env; expected one of "
-                                 f"{list(UNITY_RESET_PARAMETERS)}")
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"reset parameter {key!r} must be a number, got {value!r}")
-        if config and any(float(v) != self.reset_parameters[k] for k, v in config.items()):
-            self.reset_parameters.update({k: float(v) for k, v in config.items()})
-            rngs = self._envs._rngs  # the agents' generators carry on across the rebuild
-            self._envs.close()
-            self._envs = ReacherVectorEnv(self.num_agents, dynamics=self.dynamics, **self.reset_parameters)
-            self._envs._rngs = rngs
-        obs, _ = self._envs.reset(seed=self._reset_seed)
+        obs, _ = self._envs.reset(seed=self._reset_seed, options=config)  # checks config; the agents' draws go on
+        self.reset_parameters.update({k: float(v) for k, v in (config or {}).items()})
         self._reset_seed, self._done = None, False
         n = self.num_agents
         return self._info(obs, np.zeros(n), np.zeros(n, dtype=bool), np.zeros((n, ACTION_SIZE)))

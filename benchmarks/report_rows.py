@@ -42,6 +42,8 @@ class Row:
     """The env's ``dynamics`` (``reacher_env.DYNAMICS``) its runs trained on."""
     probe: dict[str, Any] = field(default_factory=dict)
     """The settings of ``reproduce_report``'s probes its runs changed (``hand_obs``, ``goal_size``, ``goal_speed``)."""
+    note: str = ""
+    """How its runs came about, where that is not plain from the keys (a probe cut short, runs under another key)."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
@@ -53,29 +55,26 @@ class Row:
         return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
 
 
-# 15 updates of batch 128 every 10 steps: the one-arm default's rows before "5 of 256" trained with it, as twenty
-# arms and the `ddpg` preset do.
+# 15 updates of batch 128 every 10 steps: twenty arms' and the `ddpg` preset's schedule.
 SCHEDULE_15X128 = agent.SCHEDULE_15X128
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
 DEFAULT_1ARM = Row("default, one arm, tuning seeds", run_keys("tuning", 1, "_u5b256", list(range(5))))
-# A cheaper candidate: the same schedule with networks of 128/64. It failed its first seed, so it stopped there.
 SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
-                 fields=dict(actor_units=(128, 64), critic_units=(128, 64)))
-# Twenty arms on one arm's schedule: seed 0 failed, so seed 1 was stopped by hand (flagged) and the probe ended;
-# the twenty-arm default keeps the previous schedule.
+                 fields=dict(actor_units=(128, 64), critic_units=(128, 64)),
+                 note="a cheaper candidate; it failed its first seed, so it stopped there")
 SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256", [0, 1]),
-                     arms=20, fields=dict(learn_updates=5, batch_size=256))
-# The previous default (twin critics, the previous schedule), seeds 0-13: its twin-critic probe on the AMD EPYC of
-# earlier sessions (seeds 10, 2, 1, 9, 0, 3-7, in that order), then seeds 8 and 11-13 on an Intel Xeon.
+                     arms=20, fields=dict(learn_updates=5, batch_size=256),
+                     note="seed 0 failed, so seed 1 was stopped by hand (flagged) and the probe ended")
 PREVIOUS_1ARM = Row("previous default (15 updates of batch 128 every 10 steps)",
-                    run_keys("tuning", 1, "_twin", list(range(14))), fields=SCHEDULE_15X128)
-# The default before twin critics, seeds 0-13 (AMD EPYC); seeds 2 and 4 ran first as a probe under another key.
+                    run_keys("tuning", 1, "_twin", list(range(14))), fields=SCHEDULE_15X128,
+                    note="the twin-critic probe: seeds 10, 2, 1, 9, 0 and 3-7 in that order, then 8 and 11-13")
 ONE_CRITIC_1ARM = Row("previous default without twin critics",
                       run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])
                       + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]),
-                      fields=dict(SCHEDULE_15X128, twin_critics=False))
+                      fields=dict(SCHEDULE_15X128, twin_critics=False),
+                      note="seeds 2 and 4 ran first, as a probe under another key")
 # The previous default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
     ONE_CRITIC_1ARM.seeds(*range(5)),
@@ -87,8 +86,9 @@ ABLATIONS = [
         fields=dict(SCHEDULE_15X128, relabel_share=0.0, relabel_achieved=0.0)),
     Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
 ]
-# Twenty arms: the default (TD3's three tricks, the previous schedule); it ran first as a probe, its settings by --set.
-FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "_td3", list(range(6))), arms=20)
+# Twenty arms: the default (TD3's three tricks, 15 updates of batch 128 every 10 steps).
+FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "_td3", list(range(6))), arms=20,
+                  note="it ran first as a probe, its settings given by --set")
 ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
                        arms=20, fields=TD3_OFF)]
 TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),

@@ -845,9 +845,7 @@ def figures(data: dict) -> dict[str, str]:
     made.update(report_updates=str(r.learn_updates), report_batch=str(r.batch_size), report_every=str(r.learn_every),
                 report_sigma=f"{r.ou_sigma:g}", target_minutes_1arm=f"{bench_budget.TARGET_MINUTES[1]:g}",
                 target_minutes_20arm=f"{bench_budget.TARGET_MINUTES[20]:g}", profile_key=SPEED_KEY)
-    lower = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS["unity"]).model.body("lower_arm_0")
-    shift = -(lower.ipos[2] + R.LOWER_ARM_CENTRE - R.ELBOW_DEPTH)  # below the capsule's centre, toward the hand
-    made.update(unity_com_shift=f"{shift:.2f}", tick=f"{R.TICK:g}")
+    made.update(unity_com_shift=f"{R.lower_arm_com_shift(R.DYNAMICS['unity']):.2f}", tick=f"{R.TICK:g}")
     # Appendix B: the policies on each dynamics, and the default on Unity's.
     d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
     made.update(angular_drag=f"{R.ANGULAR_DRAG:g}", drag_time=f"{1 / R.ANGULAR_DRAG:g}",

@@ -650,3 +650,27 @@ def test_segments_have_the_inertia_unity_derives_from_their_colliders():
     axial = a + 2 / 5 * m_hand * R.HAND_RADIUS**2
     np.testing.assert_allclose(m.body_ipos[lower][2], com - (R.LOWER_ARM_CENTRE - R.ELBOW_DEPTH), rtol=1e-5)
     np.testing.assert_allclose(m.body_inertia[lower], [across, across, axial], rtol=1e-5)
+    # What the report quotes, from the constants alone, is the model's shift.
+    assert R.lower_arm_com_shift(R.DYNAMICS["unity"]) == pytest.approx(-com, rel=1e-5)
+    assert R.lower_arm_com_shift(R.DYNAMICS["damped"]) == 0.0
+
+
+@pytest.mark.parametrize("arms", [1, 3])
+def test_reset_options_change_the_goal_from_then_on_and_the_draws_go_on(arms):
+    def make(**options):
+        if arms == 1:
+            return R.ReacherEnv(**options)
+        return R.ReacherVectorEnv(num_envs=arms, **options)
+
+    changed, built = make(), make(goal_speed=0.5, goal_size=10.0)
+    changed.reset(seed=3)
+    built.reset(seed=3)
+    a, _ = changed.reset(options={"goal_speed": 0.5, "goal_size": 10.0})
+    b, _ = built.reset()
+    np.testing.assert_array_equal(a, b)  # the second episode's goals: the same draws, at the new speed
+    assert changed.unwrapped.task.goal_size == 10.0
+    np.testing.assert_array_equal(changed.reset()[0], built.reset()[0])  # the options hold for later episodes
+    with pytest.raises(ValueError, match="not a reset option"):
+        changed.reset(options={"gravity": 0.0})
+    with pytest.raises(ValueError, match="must be a number"):
+        changed.reset(options={"goal_size": None})

@@ -104,7 +104,7 @@ def test_the_reset_parameters_change_the_goal_and_unknown_ones_are_refused():
     assert still[reacher_env.OBS["goal_speed"]] == 0
     np.testing.assert_array_equal(env.step(np.zeros(4))["ReacherBrain"].vector_observations[0][goal], still[goal])
     assert env.reset()["ReacherBrain"].vector_observations[0][reacher_env.OBS["goal_speed"]] == 0  # it holds
-    with pytest.raises(ValueError, match="not a reset parameter"):
+    with pytest.raises(ValueError, match="not a reset option"):
         env.reset(config={"gravity": 0.0})
     with pytest.raises(ValueError, match="must be a number"):
         env.reset(config={"goal_size": "big"})
