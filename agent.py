@@ -232,31 +232,6 @@ def make_adam(params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) 
     return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=fused)
 
 
-def flatten_parameters(modules: list[torch.nn.Module]) -> torch.Tensor:
-    """Move the parameters of ``modules`` into one contiguous vector and return it.
-
-    Each parameter becomes a view of the vector, so the modules compute as
-    before, while the optimiser, the gradient clipping and the soft update each
-    make one call over the whole vector instead of one per weight and bias
-    (on small networks the per-call cost, not the arithmetic, is what they
-    cost). Loading a ``state_dict`` copies into the views and keeps them.
-    Call it after the modules are on their device: ``.to()`` would make copies.
-
-    Args:
-        modules: Modules whose parameters, in order, make up the vector.
-
-    Returns:
-        The vector, (P,) for P parameters in all; it does not require grad.
-    """
-    params = [p for m in modules for p in m.parameters()]
-    flat = torch.cat([p.detach().reshape(-1) for p in params])
-    offset = 0
-    for p in params:
-        p.data = flat[offset:offset + p.numel()].view_as(p)
-        offset += p.numel()
-    return flat
-
-
 Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator, float], np.ndarray]
 """``relabel(states, next_states, rng, achieved_share) -> rewards``: new goals written in place, their rewards
 returned; ``achieved_share`` of them near what the step achieved (HER's achieved goals), the rest drawn afresh.
@@ -457,15 +432,12 @@ class Agent:
         critic_seeds = (seed + 1, seed + 4) if cfg.twin_critics else (seed + 1,)
         self.critics = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
         self.critic_targets = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
-        self._actor_params, self._critic_params = list(self.actor.parameters()), list(self.critics.parameters())
-        # Each group's weights as one vector: Adam, the clipping and the soft update are one call
-        # each, not one per tensor (flatten_parameters).
-        self._actor_flat, self._actor_target_flat = (flatten_parameters([n]) for n in (self.actor, self.actor_target))
-        self._critic_flat = flatten_parameters(list(self.critics))
-        self._critic_target_flat = flatten_parameters(list(self.critic_targets))
-        self.actor_optimizer = make_adam([self._actor_flat], lr=cfg.lr_actor)
+        for target in (self.actor_target, self.critic_targets):
+            target.requires_grad_(False)  # targets move only by the soft update
+        self.actor_optimizer = make_adam(list(self.actor.parameters()), lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
-        self.critic_optimizer = make_adam([self._critic_flat], lr=cfg.lr_critic, weight_decay=cfg.weight_decay)
+        self.critic_optimizer = make_adam(list(self.critics.parameters()), lr=cfg.lr_critic,
+                                          weight_decay=cfg.weight_decay)
         self._target_gen = torch.Generator(self.device).manual_seed(seed + 5)  # target policy smoothing
         self.memory = ReplayBuffer(state_size, action_size, cfg.buffer_size, seed + 2, self.device)
         self.noise = OUNoise((num_arms, action_size) if num_arms > 1 else (action_size,), seed + 3,
@@ -567,38 +539,25 @@ class Agent:
         """
         z, actions, rewards, z_next, terminals = batch
         cfg = self.config
-        # Critic(s): regress Q(s, a) on the TD target.
+        # Critic(s): regress Q(s, a) on the TD target, computed without gradient.
         target = self.td_target(rewards, z_next, terminals)
         critic_loss = sum(F.mse_loss(critic.from_standardised(z, actions), target) for critic in self.critics)
-        self._gradient_step(self.critic_optimizer, critic_loss, self._critic_params, cfg.critic_grad_clip)
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        if cfg.critic_grad_clip > 0:  # the critics' gradients together, as one vector
+            torch.nn.utils.clip_grad_norm_(self.critics.parameters(), cfg.critic_grad_clip)
+        self.critic_optimizer.step()
         self.updates += 1
         if self.updates % cfg.policy_delay:
             return critic_loss.detach(), torch.tensor(math.nan)
-        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta.
+        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. The backward pass also fills
+        # the critics' gradients; their next step clears them before its own.
         actor_loss = -self.critics[0].from_standardised(z, self.actor.from_standardised(z)).mean()
-        self._gradient_step(self.actor_optimizer, actor_loss, self._actor_params)
+        self.actor_optimizer.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_optimizer.step()
         self.soft_update(cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
-
-    @staticmethod
-    def _gradient_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor, params: list[torch.Tensor],
-                       max_norm: float = 0.0) -> None:
-        """One step of ``optimizer`` (over one flat vector of ``params``) down ``loss``'s gradient, clipped first.
-
-        ``autograd.grad`` asks for the gradients of ``params`` only: the actor's
-        loss then computes none for the critic's weights, which it passes through.
-
-        Args:
-            optimizer: An optimiser over the vector that :func:`flatten_parameters` made of ``params``.
-            loss: A 0-dim tensor.
-            params: The parameters, in the vector's order.
-            max_norm: Largest L2 norm of the gradient, of all ``params`` together (0: no clipping).
-        """
-        (flat,) = optimizer.param_groups[0]["params"]
-        flat.grad = torch.cat([g.reshape(-1) for g in torch.autograd.grad(loss, params)])
-        if max_norm > 0:
-            torch.nn.utils.clip_grad_norm_(flat, max_norm)
-        optimizer.step()
 
     @torch.no_grad()
     def td_target(self, rewards: torch.Tensor, z_next: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
@@ -625,9 +584,10 @@ class Agent:
 
     @torch.no_grad()
     def soft_update(self, tau: float) -> None:
-        """Target <- tau * local + (1 - tau) * target, for the actor and the critic(s), one call each."""
-        self._actor_target_flat.lerp_(self._actor_flat, tau)
-        self._critic_target_flat.lerp_(self._critic_flat, tau)
+        """Target <- tau * local + (1 - tau) * target, for the actor and the critic(s), weight by weight."""
+        for local, target in ((self.actor, self.actor_target), (self.critics, self.critic_targets)):
+            for p, t in zip(local.parameters(), target.parameters(), strict=True):
+                t.lerp_(p, tau)
 
     # --- saving -------------------------------------------------------------------
     def save(self, actor_path: str | os.PathLike, critic_path: str | os.PathLike) -> None:
@@ -637,8 +597,8 @@ class Agent:
         ``state_dict`` (keys ``0.fcs1.weight``, ..., ``1.fcs1.weight``, ...: one
         critic, or TD3's two), as SB3's ``ContinuousCritic`` holds its ``n_critics``.
         """
-        atomic_torch_save(_own_storage(self.actor.state_dict()), actor_path)
-        atomic_torch_save(_own_storage(self.critics.state_dict()), critic_path)
+        atomic_torch_save(self.actor.state_dict(), actor_path)
+        atomic_torch_save(self.critics.state_dict(), critic_path)
 
     def load(self, actor_path: str | os.PathLike, critic_path: str | os.PathLike | None = None) -> None:
         """Load weights saved by :meth:`save` into the networks and their targets.
@@ -656,11 +616,6 @@ class Agent:
         for net in self._all_networks():
             if net is not self.actor:
                 net.set_normaliser(self.actor.obs_mean, self.actor.obs_std)
-
-
-def _own_storage(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """``state`` with each tensor copied out of the flat vector it views, so a file holds just these tensors."""
-    return {k: v.clone() for k, v in state.items()}
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Any], None]) -> None:

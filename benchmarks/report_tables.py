@@ -139,6 +139,8 @@ def _short(dynamics: str) -> str:
 def _seed_keys(data: dict, prefix: str) -> list[str]:
     """The keys ``<prefix>seed<N>`` of ``data``, by seed."""
     return sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
+
+
 PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
 """The rule, stated before the probes ran: a dynamics becomes the default if (a) the benchmark recipe scores at
 least 30 in an episode by episode 100 on most seeds, (b) random play fits the public ten, and (c) the
@@ -702,13 +704,14 @@ def speed_text(data: dict) -> str:
     floor = rows["ms an update, default config (baseline: its matrix products alone, a floor)"]
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
-    return (f"**An update's cost.** The same maths for less (flat weight vectors, one standardisation a phase) "
-            f"made an update of the default config {default['ratio']:.2f}x as fast as commit "
+    return (f"**An update's cost.** At commit {e['commit'][:7]}, flat weight vectors and one standardisation a "
+            f"phase made an update of the default config {default['ratio']:.2f}x as fast as commit "
             f"{e['baseline'][:7]}'s ({default['ours']:.2f} ms against {default['baseline']:.2f}, side by side in one "
             "process, one thread, "
             f"on the {cpu_name(e['machine'])}; the `ddpg` config {ddpg['ratio']:.2f}x, and {template['ratio']:.2f}x "
             f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms; the rest is "
-            "the elementwise ops, the optimiser and the cost of each call (appendix A's profile). A whole "
+            "the elementwise ops, the optimiser and the cost of each call (appendix A's profile). The flat "
+            f"vectors are gone since: {default['ratio']:.2f}x did not pay for the code they took. A whole "
             f"episode alone on one thread costs {now['seconds']:.2f} s with the default's schedule against "
             f"{before['seconds']:.2f} with the previous one ({before['seconds'] / now['seconds']:.2f}x). "
             + _harness_sentence(data))

@@ -246,10 +246,10 @@ def test_learn_lowers_critic_loss_on_fixed_batch():
 
 
 class PlainTD3:
-    """DDPG/TD3's update written plainly, as a reference: separate modules, backward(), stock Adam and clipping.
+    """DDPG/TD3's update written plainly, as a reference: separate modules, stock Adam, raw observations.
 
-    Its networks start as copies of ``agent``'s; it shares none of the agent's
-    flat vectors, fused calls or pre-standardised batches.
+    Its networks start as copies of ``agent``'s; it shares neither the agent's
+    fused Adam nor its batches standardised once a phase.
     """
 
     def __init__(self, agent: A.Agent) -> None:
@@ -257,9 +257,6 @@ class PlainTD3:
         self.actor, self.actor_target = copy.deepcopy(agent.actor), copy.deepcopy(agent.actor_target)
         self.critics = [copy.deepcopy(c) for c in agent.critics]
         self.critic_targets = [copy.deepcopy(c) for c in agent.critic_targets]
-        for net in (self.actor, self.actor_target, *self.critics, *self.critic_targets):
-            for p in net.parameters():
-                p.data = p.data.clone()  # out of the agent's flat vectors
         self.critic_params = [p for c in self.critics for p in c.parameters()]
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.lr_actor)
         self.critic_opt = torch.optim.Adam(self.critic_params, lr=self.cfg.lr_critic,
@@ -292,8 +289,8 @@ class PlainTD3:
 
 
 @pytest.mark.parametrize("fields", [dict(), dict(twin_critics=False, relabel_share=0.0, policy_delay=2)])
-def test_learn_matches_a_plain_reference_after_one_update_and_fifty(fields):
-    """Agent.learn (flat vectors, fused calls, one standardisation) computes what a plain TD3/DDPG update does."""
+def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
+    """Agent.update (fused Adam, batches standardised once) computes what a plain TD3/DDPG update does."""
     cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05, **fields)  # a clip that bites
     agent = A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)
     agent.obs_stats.update(np.random.default_rng(1).normal(2.0, 3.0, (500, 33)))
