@@ -15,12 +15,14 @@ the scores the same run gives without it (a test checks). Each run lands under `
 seed<N>`` the moment it ends, with the figures under ``diagnostics``.
 
     python benchmarks/diagnose.py --seeds 105 108 100 106 --episodes 200 [--threads 1] [--set FIELD=VALUE ...]
+    python benchmarks/diagnose.py --seeds 105 108 100 106 --summary-only   # the recorded runs' table
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
+import json
 import os
 import signal
 import sys
@@ -186,6 +188,41 @@ def window_shares(flags: list[float], window: int = 10) -> list[float]:
     return [float(np.mean(flags[max(0, i + 1 - window):i + 1])) for i in range(len(flags))]
 
 
+WINDOWS = ((1, 10), (11, 25), (26, 50), (51, 100), (101, 150), (151, 200))
+"""The episode windows over which :func:`summary_table` averages each figure."""
+SUMMARY = {"score": "score", "q1_policy": "Q(s, mu(s))", "actor_at_bounds": "actor at bounds",
+           "played_at_bounds": "played at bounds", "hand_height": "hand height", "any_reward": "episodes paid",
+           "reward_steps": "steps paid", "relabel_reward_rate": "relabelled rows paid", "grad_actor": "actor grad",
+           "grad_critic": "critic grad"}
+"""The figures :func:`summary_table` shows, with their column names."""
+
+
+def summary_table(entries: list[dict], windows: tuple[tuple[int, int], ...] = WINDOWS) -> str:
+    """A Markdown table: for each run and episode window, the mean of each figure of :data:`SUMMARY`.
+
+    Args:
+        entries: Runs recorded by this script (with ``diagnostics``), each a row group.
+        windows: (first, last) episodes, 1-based and inclusive; a window past a run's end is left out.
+    """
+    lines = ["| seed (solved at) | episodes | " + " | ".join(SUMMARY.values()) + " |",
+             "|---" * (len(SUMMARY) + 2) + "|"]
+    for e in sorted(entries, key=lambda e: e["seed"]):
+        series = {"score": e["scores"], **e["diagnostics"]}
+        for first, last in windows:
+            if first > len(e["scores"]):
+                break
+            cells = []
+            for name in SUMMARY:
+                values = [v for v in series[name][first - 1:last] if v is not None]
+                mean = float(np.mean(values)) if values else float("nan")
+                share = name in ("actor_at_bounds", "played_at_bounds", "any_reward", "reward_steps",
+                                 "relabel_reward_rate")
+                cells.append("-" if not values else f"{mean:.0%}" if share else f"{mean:.2f}")
+            solved = e["solved_episode"] if e["solved_episode"] is not None else "not"
+            lines.append(f"| {e['seed']} ({solved}) | {first}-{min(last, len(e['scores']))} | {' | '.join(cells)} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None, make: Callable = make_env) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", required=True)
@@ -198,7 +235,14 @@ def main(argv: list[str] | None = None, make: Callable = make_env) -> None:
     parser.add_argument("--threads", type=int, default=None)
     parser.add_argument("--progress", action="store_true")
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE")
+    parser.add_argument("--summary-only", action="store_true", help="print the recorded runs' table; run nothing")
     args = parser.parse_args(argv)
+    keys = [f"diagnose/{args.arms}arm{args.label}/seed{seed}" for seed in args.seeds]
+    if args.summary_only:
+        with open(args.results) as f:
+            data = json.load(f)
+        print(summary_table([data[k] for k in keys if k in data]))
+        return
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)

@@ -84,3 +84,15 @@ def test_a_run_lands_with_its_figures(tmp_path, monkeypatch):
     assert sorted(entry["diagnostics"]) == sorted(diagnose.FIGURES)
     assert all(len(v) == 3 for v in entry["diagnostics"].values())
     assert entry["overrides"]["critic_units"] == [32, 16]
+
+
+def test_the_summary_averages_each_window():
+    entry = {"seed": 7, "solved_episode": None, "scores": [1.0, 3.0, 5.0],
+             "diagnostics": {name: [0.5, None, 1.0] for name in diagnose.FIGURES}}
+    table = diagnose.summary_table([entry], windows=((1, 2), (3, 10), (11, 20)))
+    rows = [line.split(" | ") for line in table.splitlines()[2:]]
+    assert len(rows) == 2  # the window past the run's end is left out
+    assert rows[0][1] == "1-2" and rows[0][2] == "2.00"  # scores 1 and 3
+    columns = list(diagnose.SUMMARY)
+    assert rows[0][2 + columns.index("any_reward")] == "50%"  # None is left out of the mean
+    assert rows[1][1] == "3-3" and rows[1][2 + columns.index("q1_policy")] == "1.00"
