@@ -904,6 +904,7 @@ def figures(data: dict) -> dict[str, str]:
         made[f"{name}_solved"] = str(_solved(runs))
         made[f"{name}_best"] = f"{max(max(e['scores']) for e in runs):.2f}"
         made[f"{name}_best_mean"] = f"{max(e['best_mean100'] for e in runs):.2f}"
+        made[f"{name}_budget"] = str(max(e["budget"] for e in runs))
     for r in physics_rows(data):
         short = _short(r["dynamics"])
         made[f"rule_{short}_runs"] = str(len(r["runs"]))
