@@ -217,7 +217,9 @@ def summary_table(entries: list[dict], windows: tuple[tuple[int, int], ...] = WI
                 mean = float(np.mean(values)) if values else float("nan")
                 share = name in ("actor_at_bounds", "played_at_bounds", "any_reward", "reward_steps",
                                  "relabel_reward_rate")
-                cells.append("-" if not values else f"{mean:.0%}" if share else f"{mean:.2f}")
+                small = name in ("q1_policy", "grad_actor", "grad_critic")  # ranges of 1e-4 to 1: 3 digits
+                cells.append("-" if not values else f"{mean:.0%}" if share else f"{mean:.3g}" if small
+                             else f"{mean:.2f}")
             solved = e["solved_episode"] if e["solved_episode"] is not None else "not"
             lines.append(f"| {e['seed']} ({solved}) | {first}-{min(last, len(e['scores']))} | {' | '.join(cells)} |")
     return "\n".join(lines)

@@ -95,4 +95,4 @@ def test_the_summary_averages_each_window():
     assert rows[0][1] == "1-2" and rows[0][2] == "2.00"  # scores 1 and 3
     columns = list(diagnose.SUMMARY)
     assert rows[0][2 + columns.index("any_reward")] == "50%"  # None is left out of the mean
-    assert rows[1][1] == "3-3" and rows[1][2 + columns.index("q1_policy")] == "1.00"
+    assert rows[1][1] == "3-3" and rows[1][2 + columns.index("q1_policy")] == "1"
