@@ -25,6 +25,7 @@ import re
 from collections import Counter
 from typing import Any
 
+import diagnose
 import numpy as np
 from random_play import FIT_LEVEL, PUBLIC_RANDOM
 from records import (
@@ -436,6 +437,11 @@ def template_probe_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def _diagnosed(data: dict) -> list[dict]:
+    """The runs of ``benchmarks/diagnose.py`` on one arm, by seed."""
+    return load_entries(data, _seed_keys(data, "diagnose/1arm/"))
+
+
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
     return {
@@ -467,6 +473,7 @@ def tables(data: dict) -> dict[str, str]:
         "reproduce_summary": reproduce_summary_table(data),
         "template_probes": template_probe_table(data),
         "course_recipes": course_table(data),
+        "diagnose": diagnose.summary_table(_diagnosed(data)),
         "algorithm": algorithm_text(),
         "profile": profile_table(data),
         "physics_rule": physics_rule_table(data),
@@ -911,6 +918,22 @@ def figures(data: dict) -> dict[str, str]:
         made[f"rule_{short}_reached"] = str(r["reached"])
         made[f"rule_{short}_best100"] = f"{r['best100']:.2f}"
     made.update(page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
+    diagnosed = {e["seed"]: e for e in _diagnosed(data)}
+    made.update(diagnose_machine=", ".join(sorted({cpu_name(e["machine"]) for e in diagnosed.values()})),
+                diagnose_commit=", ".join(sorted({e["commit"][:7] for e in diagnosed.values()})),
+                diagnose_seeds=_seeds_text(list(diagnosed.values())))
+    early = diagnose.WINDOWS[1][1]  # the first two windows: the start of learning
+    bounds = [np.mean(e["diagnostics"]["actor_at_bounds"][:early]) for e in diagnosed.values()]
+    made.update(diagnose_rows=str(diagnose.FIXED_BATCH), diagnose_early=str(early),
+                diagnose_bounds=f"{math.floor(min(bounds) * 100):.0f}-{math.ceil(max(bounds) * 100):.0f}%")
+    for seed, e in diagnosed.items():
+        made[f"diagnose_{seed}_solved"] = str(e["solved_episode"])
+        made[f"diagnose_{seed}_final"] = f"{trailing_means(e['scores'])[-1]:.2f}"
+        made[f"diagnose_{seed}_episodes"] = str(e["episodes_run"])
+        if f"eval/1arm/seed{seed}" in data:  # the same seed's evaluation run, of the code and machine before
+            before = data[f"eval/1arm/seed{seed}"]
+            made[f"diagnose_{seed}_before_best"] = f"{before['best_mean100']:.2f}"
+            made["diagnose_before_machine"] = cpu_name(before["machine"])
     for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
                                     if f"random_play/{p}" in data)]:
         d = _short(d)
