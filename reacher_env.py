@@ -228,7 +228,6 @@ def touch_distance(goal_size: float = GOAL_SIZE) -> float:
     return goal_size * UNIT_SPHERE_RADIUS + HAND_RADIUS
 
 
-
 def hand_mass_share(dynamics: Dynamics) -> float:
     """The share of the lower segment's unit mass in its hand: Unity gives a body's mass to its colliders by volume.
 
@@ -245,6 +244,7 @@ def hand_mass_share(dynamics: Dynamics) -> float:
 def lower_arm_com_shift(dynamics: Dynamics) -> float:
     """How far the lower segment's centre of mass lies from its capsule's centre, toward the hand, in length units."""
     return hand_mass_share(dynamics) * (HAND_DEPTH - LOWER_ARM_CENTRE)
+
 
 def build_mjcf(num_arms: int = 1, goal_size: float = GOAL_SIZE, gravity: float = GRAVITY,
                goal_lift: bool = False, dynamics: Dynamics = DYNAMICS[DEFAULT_DYNAMICS]) -> str:
