@@ -91,6 +91,8 @@ GOAL_HEIGHT = -1.0
 """The goal's circle lies this far above (negative: below) the shoulder."""
 UNIT_SPHERE_RADIUS = 0.5
 """Radius of Unity's unit sphere; the goal sphere's radius is goal_size times this."""
+HAND_GOAL_SPREAD = 1.25
+"""Std of a relabelled goal's offset from the hand on each horizontal axis (half the goal sphere's radius)."""
 HAND_RADIUS = 1.0
 """Radius of the hand sphere at the lower arm's tip."""
 SEGMENT_LENGTH = 6.0
@@ -816,7 +818,8 @@ def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float =
 
 def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator,
                   achieved_share: float = 0.0, *, goal_size: float = GOAL_SIZE, goal_speed: float = GOAL_SPEED,
-                  achieved_spread: float = 0.5) -> np.ndarray:
+                  achieved_spread: float = 0.5, achieved_at: str = "circle",
+                  hand_spread: float = HAND_GOAL_SPREAD) -> np.ndarray:
     """Give each step a fresh goal, drawn as a reset draws one; return the steps' new rewards.
 
     The goal moves on its own, whatever the arm does, so an arm's step paired
@@ -834,6 +837,15 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
     rarely touch the hand, so most relabelled rows pay 0; these pay whenever
     the hand is near the goal's circle, and teach what a touch is worth.
 
+    With ``achieved_at="hand"`` those goals are put at the hand itself instead:
+    the next step's goal at the next hand's horizontal position plus a Gaussian
+    offset of ``hand_spread`` on each horizontal axis, at the goals' height, and
+    the step's goal one step back along its turn. These pay even while the hand
+    is far from the goals' circle (a run whose arm starts out folded gets
+    rewards to learn from); their goals lie inside the circle, at positions the
+    env never draws, so the critic learns the reward as a function of the
+    hand-goal distance rather than of where goals usually are.
+
     Args:
         states: Observations (B, 33), float; columns 26-28 and 32 are overwritten.
         next_states: The next observations (B, 33); the same columns are overwritten.
@@ -842,7 +854,12 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
             every goal drawn as a reset draws it).
         goal_size: The env's ``goal_size`` (:func:`goal_relabeller` binds an env's).
         goal_speed: The env's ``goal_speed`` (likewise).
-        achieved_spread: Standard deviation of those goals' angle about the hand's, radians.
+        achieved_spread: Standard deviation of those goals' angle about the hand's, radians
+            (``achieved_at="circle"``).
+        achieved_at: ``"circle"``: goals near the hand on the goals' circle; ``"hand"``:
+            at the hand itself.
+        hand_spread: Standard deviation of those goals' offset from the hand on each
+            horizontal axis, in Unity units (``achieved_at="hand"``).
 
     Returns:
         The rewards (B,) of the steps with their new goals (:func:`step_rewards`).
@@ -857,18 +874,31 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
     speed = goal_speed * rng.uniform(-1.0, 1.0, n)  # degrees per tick
     if not 0.0 <= achieved_share <= 1.0:
         raise ValueError(f"achieved_share must be in [0, 1], got {achieved_share!r}")
+    if achieved_at not in ("circle", "hand"):
+        raise ValueError(f"achieved_at must be 'circle' or 'hand', got {achieved_at!r}")
+    near = np.zeros(n, dtype=bool)
     if achieved_share > 0:  # drawn after the others, so that share 0 draws what it always drew
         near = rng.random(n) < achieved_share
-        hand = states[near][:, _HAND_POS]
-        angle[near] = np.arctan2(hand[:, 1], hand[:, 0]) + rng.normal(0.0, achieved_spread, int(near.sum()))
-    for obs, a in ((states, angle), (next_states, angle - np.radians(TICKS_PER_STEP * speed))):
+        if achieved_at == "circle":
+            hand = states[near][:, _HAND_POS]
+            angle[near] = np.arctan2(hand[:, 1], hand[:, 0]) + rng.normal(0.0, achieved_spread, int(near.sum()))
+    turn = np.radians(TICKS_PER_STEP * speed)  # the goal's angle falls by this over one step
+    for obs, a in ((states, angle), (next_states, angle - turn)):
         obs[:, _GOAL_POS] = np.column_stack(
             [GOAL_ORBIT_RADIUS * np.cos(a), GOAL_ORBIT_RADIUS * np.sin(a), np.full(n, GOAL_HEIGHT)])
         obs[:, _GOAL_SPEED] = speed
+    if achieved_at == "hand" and near.any():
+        xy = next_states[near][:, _HAND_POS][:, :2] + rng.normal(0.0, hand_spread, (int(near.sum()), 2))
+        cos_t, sin_t = np.cos(turn[near]), np.sin(turn[near])  # undo one step's turn for the step's own goal
+        rows = np.flatnonzero(near)
+        next_states[rows, _GOAL_POS.start] = xy[:, 0]
+        next_states[rows, _GOAL_POS.start + 1] = xy[:, 1]
+        states[rows, _GOAL_POS.start] = cos_t * xy[:, 0] - sin_t * xy[:, 1]
+        states[rows, _GOAL_POS.start + 1] = sin_t * xy[:, 0] + cos_t * xy[:, 1]
     return step_rewards(states, next_states, goal_size)
 
 
-def goal_relabeller(env: gym.Env | gym.vector.VectorEnv) -> Callable[..., np.ndarray]:
+def goal_relabeller(env: gym.Env | gym.vector.VectorEnv, achieved_at: str = "circle") -> Callable[..., np.ndarray]:
     """:func:`relabel_goals` bound to ``env``'s goal size and speed, for a replay buffer to call.
 
     The result is called as ``relabel(states, next_states, rng, achieved_share)``
@@ -876,6 +906,7 @@ def goal_relabeller(env: gym.Env | gym.vector.VectorEnv) -> Callable[..., np.nda
 
     Args:
         env: One of this module's envs (single or vector), wrapped or not.
+        achieved_at: Where the goals near the hand go (:func:`relabel_goals`'s argument).
 
     Raises:
         TypeError: ``env`` is not one of this module's envs.
@@ -887,7 +918,10 @@ def goal_relabeller(env: gym.Env | gym.vector.VectorEnv) -> Callable[..., np.nda
                         f"got {type(env.unwrapped).__name__}")
     if task.deviation > 0:
         raise ValueError(f"relabel_goals draws goals that do not wobble; this env has deviation {task.deviation}")
-    return functools.partial(relabel_goals, goal_size=task.goal_size, goal_speed=task.goal_speed)
+    if achieved_at not in ("circle", "hand"):
+        raise ValueError(f"achieved_at must be 'circle' or 'hand', got {achieved_at!r}")
+    return functools.partial(relabel_goals, goal_size=task.goal_size, goal_speed=task.goal_speed,
+                             achieved_at=achieved_at)
 
 
 def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:

@@ -109,6 +109,8 @@ def main() -> None:
                         help=f"probe: half-width of the last layers' uniform init (the paper's: {model.FINAL_INIT})")
     parser.add_argument("--layer-norm", action="store_true",
                         help="probe: LayerNorm after every hidden layer of both networks")
+    parser.add_argument("--achieved-at", choices=["circle", "hand"], default="circle",
+                        help="probe: where relabelled goals near the hand go (reacher_env.relabel_goals)")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch threads (default: torch's own choice; 1 for two seeds side by side)")
@@ -138,7 +140,8 @@ def main() -> None:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make_env(args.arms, args.dynamics)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env),
+        relabel = reacher_env.goal_relabeller(env, args.achieved_at)
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel,
                         actor_class=actor_class, critic_class=critic_class)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
@@ -151,7 +154,7 @@ def main() -> None:
             command=" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
             evaluation=evaluation, eval_weights="final", eval_seed=EVAL_SEED,
             preset=args.preset, overrides=overrides, critic=args.critic, layer_norm=args.layer_norm,
-            final_init=final_init)
+            final_init=final_init, achieved_at=args.achieved_at)
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "

@@ -604,6 +604,39 @@ def test_relabel_goals_near_the_hand():
         R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=1.5)
 
 
+def test_relabel_goals_at_the_hand_pay_where_goals_on_the_circle_do_not():
+    runs = [noisy_controller_steps(seed, 400, noise) for seed, noise in ((6, 2.0), (7, 3.0))]  # a flailing arm
+    s, s2 = (np.concatenate([run[i] for run in runs]) for i in range(2))
+    at_s, at_s2 = s.copy(), s2.copy()
+    at = R.relabel_goals(at_s, at_s2, np.random.default_rng(0), achieved_share=1.0, achieved_at="hand")
+    assert np.array_equal(at, R.step_rewards(at_s, at_s2))  # the rewards are the new goals' own
+    # Where the hand is at the goals' height but off their circle, goals near it on the circle rarely pay;
+    # goals at the hand do.
+    hand = s[:, R.OBS["hand_pos"]]
+    radius = np.hypot(hand[:, 0], hand[:, 1])
+    off = (np.abs(hand[:, 2] - R.GOAL_HEIGHT) < 1) & (np.abs(radius - R.GOAL_ORBIT_RADIUS) > 2.5)
+    assert off.sum() >= 15
+    circle = R.relabel_goals(s[off], s2[off], np.random.default_rng(0), achieved_share=1.0)
+    assert (at[off] > 0).mean() > 0.8 and (circle > 0).mean() < 0.3
+    goal, goal2, hand2 = at_s[:, R.OBS["goal_pos"]], at_s2[:, R.OBS["goal_pos"]], s2[:, R.OBS["hand_pos"]]
+    assert np.all(goal[:, 2] == R.GOAL_HEIGHT) and np.all(goal2[:, 2] == R.GOAL_HEIGHT)
+    offset = goal2[:, :2] - hand2[:, :2]  # the next goal: the next hand's place, spread on each axis
+    assert abs(offset.mean()) < 0.2 and 0.8 * R.HAND_GOAL_SPREAD < offset.std() < 1.2 * R.HAND_GOAL_SPREAD
+    turn = np.radians(R.TICKS_PER_STEP * at_s[:, R.OBS["goal_speed"].start])  # the goal turns as the env's does
+    moved = np.column_stack([np.cos(turn) * goal[:, 0] + np.sin(turn) * goal[:, 1],
+                             -np.sin(turn) * goal[:, 0] + np.cos(turn) * goal[:, 1]])
+    assert np.allclose(moved, goal2[:, :2], atol=1e-4)
+    assert np.all(np.abs(at_s2[:, R.OBS["goal_speed"]]) <= R.GOAL_SPEED)
+    plain = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_at="hand")
+    assert np.array_equal(plain, R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0)))  # share 0
+    with pytest.raises(ValueError, match="achieved_at"):
+        R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=0.5, achieved_at="feet")
+    with pytest.raises(ValueError, match="achieved_at"):
+        R.goal_relabeller(R.ReacherEnv(), achieved_at="feet")
+    bound = R.goal_relabeller(R.ReacherEnv(), achieved_at="hand")
+    assert np.array_equal(bound(s.copy(), s2.copy(), np.random.default_rng(0), 1.0), at)
+
+
 def test_a_dynamics_spec_changes_the_named_fields_of_an_entry_and_bad_ones_say_why():
     assert R.make_dynamics("damped") == R.DYNAMICS["damped"]
     probe = R.make_dynamics("unity:joint_damping=5,joint_armature=0.5")
