@@ -1,11 +1,12 @@
 """Report.md's tables and its sentences with figures, generated from results.json.
 
-Each generated block sits in Report.md between ``<!-- table: NAME -->`` (or
-``<!-- text: NAME -->``) and ``<!-- /table -->`` (``<!-- /text -->``), and
-each figure in a sentence written in Report.md itself between
-``<!-- fig: NAME -->`` and ``<!-- /fig -->`` on one line (:func:`figures`);
-``tests/test_product.py`` checks that every such block and figure equals what
-this script makes for it now, so no figure in the report is typed in. The
+Each table sits in Report.md between ``<!-- table: NAME -->`` and
+``<!-- /table -->`` (:func:`tables`), and each figure in a sentence, written
+in Report.md itself, between ``<!-- fig: NAME -->`` and ``<!-- /fig -->`` on
+one line (:func:`figures`); ``tests/test_product.py`` checks that every such
+table and figure equals what this script makes for it now, so no figure in
+the report is typed in. The sentences and their verdicts are Report.md's:
+edit them there, and add a figure here when a new sentence quotes one. The
 configurations the report compares are :data:`ROWS`: each names its runs'
 keys and the config they trained with, which the tests check against what
 each run recorded. After new runs:
@@ -23,7 +24,6 @@ import math
 import os
 import re
 from collections import Counter
-from typing import Any
 
 import diagnose
 import numpy as np
@@ -76,7 +76,7 @@ from agent import trailing_means
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
 REPORT = os.path.join(ROOT, "Report.md")
-BLOCK = re.compile(r"(<!-- (table|text): (\S+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
+BLOCK = re.compile(r"(<!-- (table): (\S+) -->\n)(.*?)(<!-- /\2 -->)", re.S)
 FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
 """A figure in a sentence of Report.md: the generator fills it from :func:`figures`."""
 
@@ -516,50 +516,6 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-def _iqm_text(a: dict[str, Any]) -> str:
-    """The interquartile mean with its interval, or why it is beyond the budget."""
-    if math.isinf(a["iqm"]):
-        return "interquartile mean beyond the budget (unsolved seeds in the middle half)"
-    return f"interquartile mean {fmt(a['iqm'])} ({interval_text(a['iqm_ci'])})"
-
-
-def _worst(runs: list[dict]) -> str:
-    """The worst seed, or how many did not solve and how far they got."""
-    unsolved = sorted((e for e in runs if e["solved_episode"] is None), key=lambda e: e["seed"])
-    if not unsolved:
-        return f"worst {max(e['solved_episode'] for e in runs)}"
-    bests = sorted(e["best_mean100"] for e in unsolved)
-    reached = f"mean {bests[0]:.2f}" if len(bests) == 1 else f"means {bests[0]:.2f} to {bests[-1]:.2f}"
-    return f"{len(unsolved)} not solved within {unsolved[0]['budget']} (best trailing {reached})"
-
-
-def headline_text(data: dict) -> str:
-    """The report's first paragraph: the frozen default on the evaluation seeds, one arm and twenty.
-
-    Then the notebook's run and, apart from those, the tuning seeds the default was chosen on.
-    """
-    one, twenty, tuned = _runs(data, EVAL_1ARM), _runs(data, EVAL_20ARM), _runs(data, DEFAULT_1ARM)
-    nb = data["notebook"]
-    a, s, a20, s20, t = aggregates(one), summarise(one), aggregates(twenty), summarise(twenty), summarise(tuned)
-    c = agent.DDPGConfig()
-    return (f"**Headline.** DDPG with goal relabelling and twin critics, learning {c.learn_updates} times from "
-            f"batches of {c.batch_size} every {c.learn_every} steps, frozen, then run once on {a['runs']} seeds "
-            f"nobody tuned on ({_seeds_text(one)}): it solved one arm on **{a['solved']} of {a['runs']}** within "
-            f"{s['budget']} episodes, median **{fmt(a['median'])} episodes** (95% stratified-bootstrap interval "
-            f"{interval_text(a['median_ci'])}), {_iqm_text(a)}, {_worst(one)}; the original report solved at 264. "
-            f"Twenty arms (TD3's three tricks, the previous schedule) solved {a20['solved']} of {a20['runs']} seeds "
-            f"({_seeds_text(twenty)}) within {s20['budget']}: median {fmt(a20['median'])} "
-            f"({interval_text(a20['median_ci'])}), {_iqm_text(a20)}, {_worst(twenty)}. On a 2-core "
-            f"{_machine(one + twenty)}, two seeds side by side, an episode took {seconds_an_episode(one):.1f} s "
-            f"(one arm) and {seconds_an_episode(twenty):.1f} s (twenty); the median run solved in "
-            f"{fmt(s['median_minutes'], 1)} and {fmt(s20['median_minutes'], 1)} minutes. The notebook's run, "
-            f"alone, solved at episode {nb['solved_episode']} in {nb['solved_minutes']:.1f} minutes. The config "
-            f"was chosen on tuning seeds {TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}, its schedule on seeds "
-            f"{_seeds_text(tuned)}, where it solved {t['solved']} of {t['runs']}"
-            + (": the tuning seeds overstated how often it solves." if a["solved"] / a["runs"] < t["solved"] / t["runs"]
-               else "."))
-
-
 def algorithm_text() -> str:
     """Section 2's pseudo-code, with the default's schedule and settings."""
     c = agent.DDPGConfig()
@@ -583,52 +539,6 @@ def algorithm_text() -> str:
             "```")
 
 
-def schedules_text(data: dict) -> str:
-    """Section 5's paragraph on the schedule: the default's against the previous one's, on one machine."""
-    new, old = _runs(data, DEFAULT_1ARM), _runs(data, PREVIOUS_1ARM.seeds(*range(5)))
-    machine = _machine(new)
-    c, p = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_15X128)
-    sn, so = summarise(new), summarise(old)
-    budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
-    ratio = budget["15 updates of batch 128 every 10 steps"]["seconds"] / budget["the default"]["seconds"]
-    secs_new = seconds_an_episode(new)
-    # The previous default's seeds 0-4 ran on another machine: here, their episodes at its seconds an episode,
-    # the default's times the ratio that bench_budget measured of the two schedules side by side.
-    old_minutes = solve_episodes(old) * secs_new * ratio / 60
-    return (f"**The schedule.** The default learns {c.learn_updates} times from batches of {c.batch_size} every "
-            f"{c.learn_every} steps, where the previous default learnt {p.learn_updates} times from batches of "
-            f"{p.batch_size}: two thirds of the samples in a third of the updates. On the {machine} an episode "
-            f"took {secs_new:.2f} s (two seeds side by side), and the previous schedule {ratio:.2f}x as long "
-            "(`bench_budget`). On tuning "
-            f"seeds 0-4 the default solved {sn['solved']} of {sn['runs']} at a median of "
-            f"{fmt(sn['median_episodes'])} episodes (worst {fmt(sn['worst_episodes'])}) against the previous "
-            f"default's {fmt(so['median_episodes'])} (worst {fmt(so['worst_episodes'])}, run on the AMD EPYC), "
-            f"and in a median of {sn['median_minutes']:.1f} minutes (worst "
-            f"{max(e['solved_minutes'] or math.inf for e in new):.1f}) against the "
-            f"{float(np.median(old_minutes)):.1f} (worst {old_minutes.max():.1f}) that the previous default's "
-            "episodes take at its cost here: more episodes, fewer minutes. " + _twenty_arm_schedule(data))
-
-
-def _twenty_arm_schedule(data: dict) -> str:
-    """The sentence on twenty arms under one arm's schedule."""
-    runs = sorted(_runs(data, SCHEDULE_20ARM), key=lambda e: e["seed"])
-    return (f"Twenty arms keep the previous schedule: on this one they solved {summarise(runs)['solved']} of "
-            f"{len(runs)} seeds (appendix A).")
-
-
-def ablation_text(data: dict) -> str:
-    """Section 5's reading of the ablation table."""
-    runs = [_runs(data, r) for r in ABLATIONS]
-    full = summarise(_runs(data, PREVIOUS_1ARM.seeds(*range(5))))
-    solved = [summarise(r)["solved"] for r in runs]
-    either = min(runs[2], key=lambda e: e["best_mean100"])
-    return (f"The previous default solved {full['solved']} of {full['runs']}; without twin critics "
-            f"{solved[0]}, without goals near the hand {solved[1]}, without either {solved[2]} (seed "
-            f"{either['seed']} stalled at a best trailing mean of {either['best_mean100']:.2f}); without relabelling "
-            f"{solved[3]}, without any addition {solved[4]}. Relabelling carries the method; twin critics and goals "
-            "near the hand each made up for the other on these seeds.")
-
-
 def _solved(runs: list[dict]) -> int:
     """How many of ``runs`` solved."""
     return sum(e["solved_episode"] is not None for e in runs)
@@ -639,102 +549,112 @@ def _best(runs: list[dict], episode: int) -> float:
     return max(trailing_means(e["scores"])[episode - 1] for e in runs)
 
 
-def _no_more(runs: list[dict], than: list[dict]) -> str:
-    """Whether ``runs`` reached a higher trailing mean at episode 200 than ``than`` did: "more" or "no more"."""
-    return "no more" if _best(runs, 200) <= _best(than, 200) else "more"
-
-
 def _span(values: list[float]) -> str:
     return f"{min(values):.2f} to {max(values):.2f}"
 
 
-def probe_sentence(data: dict) -> str:
-    """Section 5's sentences on the template's probes: each one's mean over the first episodes, beside the text's."""
+COMPARE_AT = 200
+"""The episode at which section 5 compares the template's runs with the original's printed trailing mean."""
+
+
+TEMPLATE_STYLE = "ddpg config (baseline: the course template's style)"
+"""bench_learner's row of the course template's style of update."""
+
+
+def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
+    """A row's aggregate figures, each named ``<tag>_<figure>``: what a sentence about its runs quotes.
+
+    ``iqm`` and ``median`` read "> budget" where unsolved runs reach the middle (see :func:`records.fmt`);
+    ``unsolved_bests`` spans the unsolved runs' best trailing means ("-" when all solved).
+    """
+    a, s = aggregates(runs), summarise(runs)
+    bests = sorted(e["best_mean100"] for e in runs if e["solved_episode"] is None)
+    solved_minutes = [e["solved_minutes"] for e in runs if e["solved_minutes"] is not None]
+    cpus = sorted({cpu_name(e["machine"]) for e in runs})
+    cores = sorted({e["machine"].split(", ")[1] for e in runs})
+    return {f"{tag}_{name}": value for name, value in dict(
+        runs=str(a["runs"]), seeds=_seeds_text(runs), solved=str(a["solved"]), budget=str(s["budget"]),
+        median=fmt(a["median"]), median_ci=interval_text(a["median_ci"]), iqm=fmt(a["iqm"]),
+        iqm_ci=interval_text(a["iqm_ci"]), worst=fmt(a["worst"]), unsolved=str(len(bests)),
+        unsolved_bests=_span(bests) if bests else "-", seconds=f"{seconds_an_episode(runs):.2f}",
+        median_minutes=fmt(s["median_minutes"], 1),
+        worst_minutes=f"{max(solved_minutes):.1f}" if len(solved_minutes) == len(runs) else "> budget",
+        machine=", ".join(cpus), cores=", ".join(cores)).items()}
+
+
+def paragraph_figures(data: dict) -> dict[str, str]:
+    """The figures of the headline and of section 5's paragraphs (schedule, ablation, speed, reproduction)."""
+    made: dict[str, str] = {}
+    c, p = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_15X128)
+    made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
+                prev_updates=str(p.learn_updates), prev_batch=str(p.batch_size),
+                tuning_seeds=f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}")
+    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("tuned", DEFAULT_1ARM),
+                     ("prev04", PREVIOUS_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
+        made.update(row_figures(tag, _runs(data, row)))
+    # The schedule: the previous default's seeds 0-4 ran on another machine; here, their episodes at the
+    # default's seconds an episode times the ratio that bench_budget measured of the two schedules side by side.
+    budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
+    now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
+    ratio = before["seconds"] / now["seconds"]
+    old_minutes = solve_episodes(_runs(data, PREVIOUS_1ARM.seeds(*range(5)))) \
+        * seconds_an_episode(_runs(data, DEFAULT_1ARM)) * ratio / 60
+    made.update(schedule_ratio=f"{ratio:.2f}", prev04_minutes_here=f"{float(np.median(old_minutes)):.1f}",
+                prev04_worst_minutes_here=f"{old_minutes.max():.1f}", budget_default_seconds=f"{now['seconds']:.2f}",
+                budget_previous_seconds=f"{before['seconds']:.2f}")
+    # The ablation: each row's solved seeds, and the seed that stalled worst without either addition.
+    for tag, row in zip(("no_twin", "no_near", "no_either", "no_relabel", "no_addition"), ABLATIONS, strict=True):
+        made[f"{tag}_solved"] = str(_solved(_runs(data, row)))
+    stalled = min(_runs(data, ABLATIONS[2]), key=lambda e: e["best_mean100"])
+    made.update(no_either_stalled_seed=str(stalled["seed"]), no_either_stalled_best=f"{stalled['best_mean100']:.2f}")
+    # An update's cost (bench_learner) and the harness's throughput.
+    e = data[SPEED_KEY]
+    ms = {r["what"].removeprefix("ms an update, "): r for r in e["rows"]}
+    default = ms["default config (baseline: the baseline checkout)"]
+    made.update(speed_commit=e["commit"][:7], speed_baseline=e["baseline"][:7], speed_machine=cpu_name(e["machine"]),
+                speed_ratio=f"{default['ratio']:.2f}", speed_ours=f"{default['ours']:.2f}",
+                speed_before=f"{default['baseline']:.2f}",
+                speed_ddpg_ratio=f"{ms['ddpg config (baseline: the baseline checkout)']['ratio']:.2f}",
+                speed_template_ratio=f"{ms[TEMPLATE_STYLE]['ratio']:.2f}",
+                speed_floor=f"{ms['default config (baseline: its matrix products alone, a floor)']['baseline']:.2f}")
+    h_before, h_after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
+    made.update(harness_episodes=str(h_after["episodes"] // 2), harness_after=f"{h_after['episodes_per_hour']:.0f}",
+                harness_before=f"{h_before['episodes_per_hour']:.0f}",
+                harness_ratio=f"{h_after['episodes_per_hour'] / h_before['episodes_per_hour']:.2f}")
+    # Does the original report reproduce: the template's runs, the report preset, the template's probes.
+    text, unity, table = (_runs(data, row) for row in REPRODUCE)
+    fixed = load_entries(data, REPORT_PRESET.keys)
+    made.update(template_runs=str(len(text + unity + table)), template_solved=str(_solved(text + unity + table)),
+                compare_at=str(COMPARE_AT), template_best_at=f"{_best(text + unity + table, COMPARE_AT):.2f}",
+                text_best_at=f"{_best(text, COMPARE_AT):.2f}", unity_best_at=f"{_best(unity, COMPARE_AT):.2f}",
+                table_best_at=f"{_best(table, COMPARE_AT):.2f}", original_at=f"{ORIGINAL_CURVE[COMPARE_AT]:.2f}",
+                report_preset_solved=str(_solved(fixed)), report_preset_runs=str(len(fixed)))
+    made.update(probe_figures(data))
+    return made
+
+
+def probe_figures(data: dict) -> dict[str, str]:
+    """The figures of section 5's sentence on the template's probes, each beside the text's reading's."""
     base = _runs(data, TEMPLATE_TEXT)  # the probes' seeds are its seeds (TEMPLATE_SEEDS), so their means pair
     plain = _probe_stats(base)
     hand, still, goal = (_probe_stats(_runs(data, row)) for row in (HAND_PROBE, STILL_PROBE, GOAL_PROBE))
     still_long = _runs(data, STILL_LONG)
-    original = ORIGINAL_CURVE[PROBE_EPISODES]
-    # a probe "matters" where some seed's mean reaches the original's trailing mean at that episode
-    matters = [name for name, stats in (("the observation layout", hand), ("the goal's motion", still))
-               if max(stats["mean"]) >= original]
-    lead = ("Nor do the observation layout or the goal's motion" if not matters else
-            " and ".join(matters).capitalize() + (" matters" if len(matters) == 1 else " matter"))
-    sooner = "from" if min(goal["first10"]) > max(plain["first10"]) else "not from"
-    return (f"{lead} (appendix B; seeds {_seeds_text(base)}, episodes 1-{PROBE_EPISODES}): the original's "
-            f"hand columns scored {_span(hand['mean'])}, a still goal {_span(still['mean'])} "
-            f"({_solved(still_long)} of {len(still_long)} solved in {min(e['budget'] for e in still_long)}), "
-            f"against {_span(plain['mean'])} as it is (the original: "
-            f"{original:.2f}). The touch radius is the original's ({reacher_env.touch_distance():g}); at "
-            f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g} the goal pays more {sooner} the first "
-            f"ten episodes on ({_span(goal['first10'])}, against {_span(plain['first10'])}).")
-
-
-def reproduce_text(data: dict) -> str:
-    """Section 5's conclusion on the original report: its DDPG on both readings and dynamics, and the probes."""
-    text, unity, table = (_runs(data, row) for row in REPRODUCE)
-    template = text + unity + table
-    solved = _solved(template)
-    verdict = "Not on this arm" if not solved else f"In {solved} of {len(template)} runs"
-    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    touch = f"{d['OU template 0.1']['any_reward']:.0%} and {u['OU template 0.1']['any_reward']:.0%} of episodes"
-    facts = (f"random play {u['random gaussian']['mean']:.2f}, above all ten public figures (at most "
-             f"{max(PUBLIC_RANDOM):.2f}; damped {d['random gaussian']['mean']:.2f}), the best controller "
-             f"{u['controller']['mean']:.2f} (damped {d['controller']['mean']:.2f})")
-    fixed = load_entries(data, REPORT_PRESET.keys)
-    table_more, unity_more = _no_more(table, text), _no_more(unity, text)
-    compared = (f"the table's reading (a tenth of the noise) and Unity's dynamics learnt {table_more}"
-                if table_more == unity_more else
-                f"the table's reading (a tenth of the noise) learnt {table_more} and Unity's dynamics {unity_more}")
-    lines = [f"**Does the original report reproduce?** {verdict}: in {len(template)} runs of the template's DDPG "
-             f"the trailing mean at episode 200 was at most "
-             f"{_best(template, 200):.2f}, against the original's {ORIGINAL_CURVE[200]:.2f}; {compared} than the "
-             "text's.",
-             f"The template's noise holds the hand above the goal's circle (touching it in {touch}), "
-             f"{'yet' if not _solved(fixed) else 'and'} the `report` preset, bugs fixed, solved "
-             f"{_solved(fixed)} of {len(fixed)}.",
-             probe_sentence(data),
-             f"Unity's dynamics fit the published facts no better: {facts}. The default stays damped."]
-    return " ".join(lines)
+    return dict(probe_seeds=_seeds_text(base), probe_length=str(PROBE_EPISODES),
+                probe_hand_mean=_span(hand["mean"]), probe_still_mean=_span(still["mean"]),
+                probe_plain_mean=_span(plain["mean"]), probe_original=f"{ORIGINAL_CURVE[PROBE_EPISODES]:.2f}",
+                still_long_solved=str(_solved(still_long)), still_long_runs=str(len(still_long)),
+                still_long_budget=str(min(e["budget"] for e in still_long)),
+                touch_radius=f"{reacher_env.touch_distance():g}",
+                probe_touch_radius=f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g}",
+                probe_goal_first10=_span(goal["first10"]), probe_plain_first10=_span(plain["first10"]))
 
 
 SPEED_KEY = "speed/learner_phases_1thread"
 
 
-def speed_text(data: dict) -> str:
-    """Section 5's paragraph on an update's cost: the same maths side by side with the code before, and the floor."""
-    e = data[SPEED_KEY]
-    rows = {r["what"]: r for r in e["rows"]}
-    default = rows["ms an update, default config (baseline: the baseline checkout)"]
-    ddpg = rows["ms an update, ddpg config (baseline: the baseline checkout)"]
-    template = rows["ms an update, ddpg config (baseline: the course template's style)"]
-    floor = rows["ms an update, default config (baseline: its matrix products alone, a floor)"]
-    budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
-    now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
-    return (f"**An update's cost.** At commit {e['commit'][:7]}, flat weight vectors and one standardisation a "
-            f"phase made an update of the default config {default['ratio']:.2f}x as fast as commit "
-            f"{e['baseline'][:7]}'s ({default['ours']:.2f} ms against {default['baseline']:.2f}, side by side in one "
-            "process, one thread, "
-            f"on the {cpu_name(e['machine'])}; the `ddpg` config {ddpg['ratio']:.2f}x, and {template['ratio']:.2f}x "
-            f"the course template's style). Its matrix products alone take {floor['baseline']:.2f} ms; the rest is "
-            "the elementwise ops, the optimiser and the cost of each call (appendix A's profile). The flat "
-            f"vectors are gone since: {default['ratio']:.2f}x did not pay for the code they took. A whole "
-            f"episode alone on one thread costs {now['seconds']:.2f} s with the default's schedule against "
-            f"{before['seconds']:.2f} with the previous one ({before['seconds'] / now['seconds']:.2f}x). "
-            + _harness_sentence(data))
-
-
 HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
     "harness/throughput/1arm_after/jobs2/seeds50-51"
 """The sweep harness on the same two seeds, before this schedule and code (an earlier commit's checkout) and after."""
-
-
-def _harness_sentence(data: dict) -> str:
-    before, after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
-    return (f"The sweep harness (two seeds side by side, {after['episodes'] // 2} episodes each) ran "
-            f"{after['episodes_per_hour']:.0f} episodes an hour against {before['episodes_per_hour']:.0f} with the "
-            f"code and default before, on the same seeds "
-            f"({after['episodes_per_hour'] / before['episodes_per_hour']:.2f}x).")
 
 
 def profile_table(data: dict) -> str:
@@ -772,22 +692,6 @@ def dynamics_table(data: dict) -> str:
 def physics_table() -> str:
     """Appendix B: how our arm differs from the Unity one (``reacher_env.UNITY_DIFFERENCES``)."""
     return reacher_env.differences_table()
-
-
-def texts(data: dict) -> dict[str, str]:
-    """Every generated paragraph by name."""
-    return {"lead": headline_text(data),
-            "schedule_text": schedules_text(data), "ablation_text": ablation_text(data),
-            "speed_text": speed_text(data),
-"reproduce_text": reproduce_text(data)}
-
-
-def blocks(data: dict) -> dict[str, str]:
-    """Every generated block of Report.md by name: the tables and the paragraphs (no name is both)."""
-    made, said = tables(data), texts(data)
-    if set(made) & set(said):
-        raise ValueError(f"a table and a paragraph share a name: {sorted(set(made) & set(said))}")
-    return made | said
 
 
 def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
@@ -901,6 +805,10 @@ def figures(data: dict) -> dict[str, str]:
                 eval_1arm_before_best_public=str(sum(e["solved_episode"] is not None
                                                      and e["solved_episode"] < best_public for e in runs)),
                 eval_20arm_median=fmt(twenty["median_episodes"]))
+    for name, value in paragraph_figures(data).items():
+        if made.get(name, value) != value:
+            raise ValueError(f"figure {name!r} is made twice, as {made[name]!r} and {value!r}")
+        made[name] = value
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):
@@ -967,7 +875,7 @@ def main() -> None:
     args = parser.parse_args()
     with open(RESULTS) as f:
         data = json.load(f)
-    generated = blocks(data)
+    generated = tables(data)
     if args.write:
         with open(REPORT) as f:
             text = render(f.read(), generated, figures(data))

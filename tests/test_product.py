@@ -57,10 +57,11 @@ def test_notebook_committed_with_outputs_of_a_full_run():
 
 @pytest.mark.audit
 def test_report_blocks_are_what_the_script_makes_now():
-    """Every table and every paragraph with figures in Report.md is what report_tables.py writes from results.json."""
-    generated = rt.blocks(RESULTS)
+    """Every table and every marked figure in Report.md is what report_tables.py writes from results.json."""
+    generated = rt.tables(RESULTS)
     found = {m.group(3): m.group(4) for m in rt.BLOCK.finditer(REPORT)}
-    assert set(found) == set(generated), "Report.md lacks a generated block, or names an unknown one"
+    assert set(found) == set(generated), "Report.md lacks a generated table, or names an unknown one"
+    assert "<!-- text:" not in REPORT, "generated paragraphs are gone: write the sentence, mark its figures"
     for name, text in found.items():
         assert text == generated[name] + "\n", f"block {name!r} is stale: python benchmarks/report_tables.py --write"
     figs = rt.figures(RESULTS)

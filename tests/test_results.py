@@ -147,24 +147,26 @@ def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_shor
     assert rt._mean_at(A.trailing_means([3.0] * 150), 200) == "-"
 
 
-def test_probe_sentence_says_a_probe_matters_only_where_a_seed_reaches_the_originals_mean():
+def test_probe_figures_pair_each_probe_with_the_texts_reading_on_its_seeds():
     import report_tables as rt
 
+    import reacher_env
+
     n, original = report_rows.PROBE_EPISODES, report_rows.ORIGINAL_CURVE[report_rows.PROBE_EPISODES]
-
-    def data(still_score):
-        scores = {report_rows.TEMPLATE_TEXT.name: 1.0, report_rows.HAND_PROBE.name: 0.5,
-                  report_rows.STILL_PROBE.name: still_score, report_rows.GOAL_PROBE.name: 4.0}
-        rows = [report_rows.TEMPLATE_TEXT, *report_rows.TEMPLATE_PROBES]
-        return {key: dict(run(seed, None), budget=n, scores=[scores[row.name]] * n)
-                for row in rows for seed, key in zip(report_rows.TEMPLATE_SEEDS, row.keys, strict=True)}
-
-    below = rt.probe_sentence(data(original - 0.01))
-    assert below.startswith("Nor do the observation layout or the goal's motion (appendix B; seeds 0-2")
-    assert (f"the original's hand columns scored 0.50 to 0.50, a still goal {original - 0.01:.2f} to "
-            f"{original - 0.01:.2f} (0 of 2 solved in {n}), against 1.00 to 1.00 as it is") in below
-    assert "the goal pays more from the first ten episodes on (4.00 to 4.00, against 1.00 to 1.00)" in below
-    assert rt.probe_sentence(data(original)).startswith("The goal's motion matters (appendix B")
+    scores = {report_rows.TEMPLATE_TEXT.name: [1.0, 3.0, 2.0], report_rows.HAND_PROBE.name: [0.5, 0.25, 0.75],
+              report_rows.STILL_PROBE.name: [2.0] * 3, report_rows.GOAL_PROBE.name: [4.0, 5.0, 6.0]}
+    rows = [report_rows.TEMPLATE_TEXT, *report_rows.TEMPLATE_PROBES]
+    data = {key: dict(run(seed, None), budget=n, scores=[scores[row.name][i]] * 10 + [0.0] * (n - 10))
+            for row in rows for i, (seed, key) in enumerate(zip(report_rows.TEMPLATE_SEEDS, row.keys, strict=True))}
+    for seed, key in zip((0, 1), report_rows.STILL_LONG.keys, strict=True):  # the still goal's longer runs
+        data[key].update(budget=300, solved_episode=250 if seed == 0 else None)
+    figs = rt.probe_figures(data)
+    assert (figs["probe_seeds"], figs["probe_length"], figs["probe_original"]) == ("0-2", str(n), f"{original:.2f}")
+    assert figs["probe_plain_mean"] == f"{1.0 * 10 / n:.2f} to {3.0 * 10 / n:.2f}"  # each seed's mean over n episodes
+    assert figs["probe_plain_first10"] == "1.00 to 3.00" and figs["probe_goal_first10"] == "4.00 to 6.00"
+    assert figs["probe_hand_mean"] == f"{0.25 * 10 / n:.2f} to {0.75 * 10 / n:.2f}"
+    assert (figs["still_long_solved"], figs["still_long_runs"], figs["still_long_budget"]) == ("1", "2", "300")
+    assert figs["probe_touch_radius"] == f"{reacher_env.touch_distance(10.0):g}"
 
 
 def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration_did_not_run():
