@@ -506,12 +506,6 @@ class ArmPhysics:
         Returns:
             (N,) int: the ticks after which each hand touched its goal.
         """
-        if self.num_arms == 1 and self.dynamics.speed_bound == "hinge" and not self.dynamics.angular_drag:
-            return self._advance_one_arm(ticks, before_tick)
-        return self._advance_arms(ticks, before_tick)
-
-    def _advance_arms(self, ticks: int, before_tick: Callable[[], None] | None) -> np.ndarray:
-        """:meth:`advance` for any number of arms and either dynamics, in numpy."""
         m, d, gap = self.model, self.data, self._gap
         integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
         gaps = np.empty((ticks, self.num_arms))
@@ -523,27 +517,6 @@ class ArmPhysics:
             evaluate(m, d)
             gaps[k] = gap
         return (gaps < 0.0).sum(axis=0)
-
-    def _advance_one_arm(self, ticks: int, before_tick: Callable[[], None] | None) -> np.ndarray:
-        """:meth:`advance` for one arm with the hinge bound and no drag: the same in Python floats.
-
-        A numpy call's fixed cost is a large share of a one-arm tick, and the
-        clamp rarely binds; ``benchmarks/bench_env.py`` times both paths.
-        """
-        m, d, gap = self.model, self.data, self._gap
-        integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
-        v, lo, hi = self._arm_qvel, -MAX_JOINT_SPEED, MAX_JOINT_SPEED
-        touching = 0
-        for _ in range(ticks):
-            integrate(m, d)
-            speeds = v.tolist()
-            if max(speeds) > hi or min(speeds) < lo:
-                v.clip(lo, hi, out=v)
-            if before_tick is not None:
-                before_tick()
-            evaluate(m, d)
-            touching += gap.item() < 0.0
-        return np.array([touching])
 
     def bound_speeds(self) -> None:
         """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).

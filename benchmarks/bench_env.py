@@ -3,9 +3,8 @@
 Prints steps per second of the single env (through ``gym.make``, wrappers and
 all, like Reacher-v5), arm-steps per second of the 20-arm vector env, and the
 ratios against Reacher-v5. Targets: single >= 1.5x, vector >= 5x per arm-step.
-Beside them: the single env stepped through the N-arm (numpy) path instead of
-its one-arm fast path, and the single env on Unity's dynamics (which always
-takes the numpy path). Records its figures in results.json under ``speed/env``.
+Beside them: the single env on Unity's dynamics, against the damped one.
+Records its figures in results.json under ``speed/env``.
 
     python benchmarks/bench_env.py [--steps 20000] [--repeats 10]
 """
@@ -50,12 +49,9 @@ def main() -> None:
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, MuJoCo {reacher_env.mujoco.__version__}")
-    numpy_path = gym.make(reacher_env.ENV_ID)
-    numpy_path.unwrapped.physics.advance = numpy_path.unwrapped.physics._advance_arms  # no one-arm fast path
     envs = {
         "v5": (gym.make("Reacher-v5"), args.steps),
         "single": (gym.make(reacher_env.ENV_ID), args.steps),
-        "single_numpy": (numpy_path, args.steps),
         "single_unity": (gym.make(reacher_env.ENV_ID, dynamics="unity"), args.steps),
         "vec": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point"),
                 max(args.steps // args.arms, 200)),
@@ -73,16 +69,14 @@ def main() -> None:
     print(f"Reacher-v5 (2 ticks/step)        {v5:10,.0f} steps/s")
     print(f"{reacher_env.ENV_ID} (4 ticks/step) {single:10,.0f} steps/s   ratio {single / v5:5.2f}x (target 1.5x)")
     print(f"{args.arms}-arm vector env             {vec:10,.0f} arm-steps/s ratio {vec / v5:5.2f}x (target 5x)")
-    for name, what in (("single_numpy", "one arm, N-arm path"), ("single_unity", "one arm, Unity's dynamics")):
-        print(f"{what:32s} {best[name]:10,.0f} steps/s   ratio {best[name] / single:5.2f}x of the fast path")
+    unity = best["single_unity"]
+    print(f"one arm, Unity's dynamics        {unity:10,.0f} steps/s   ratio {unity / single:5.2f}x of the damped arm")
     rows = [{"what": "one arm, steps/s (baseline: Reacher-v5)", "ours": round(single), "baseline": round(v5),
              "ratio": round(single / v5, 2)},
             {"what": f"{args.arms} arms, arm-steps/s (baseline: Reacher-v5)", "ours": round(vec),
              "baseline": round(v5), "ratio": round(vec / v5, 2)},
-            *({"what": f"{what}, steps/s (baseline: the one-arm fast path)", "ours": round(best[name]),
-               "baseline": round(single), "ratio": round(best[name] / single, 2)}
-              for name, what in (("single_numpy", "one arm through the N-arm path"),
-                                 ("single_unity", "one arm on Unity's dynamics")))]
+            {"what": "one arm on Unity's dynamics, steps/s (baseline: the damped arm)", "ours": round(unity),
+             "baseline": round(single), "ratio": round(unity / single, 2)}]
     results.save_result(args.results, "speed/env", {"rows": rows, "steps": args.steps, "repeats": args.repeats,
                                                     **results.provenance()})
 

@@ -439,21 +439,6 @@ def test_speed_clamp_binds_alike_for_one_arm_and_many():
     assert at_limit > 20  # the clamp did bind
 
 
-def test_one_arm_fast_path_is_the_numpy_path():
-    """The one-arm env's Python-float loop and the N-arm numpy loop step the same physics, to the bit."""
-    fast, slow = R.ReacherEnv(), R.ReacherEnv()
-    slow.physics.advance = slow.physics._advance_arms
-    rng = np.random.default_rng(4)
-    for env in (fast, slow):
-        env.reset(seed=5)
-    for t in range(300):
-        if t % 7 == 0:
-            action = rng.choice([-1.0, 1.0], 4)  # bang-bang, so that the clamp binds
-        out_fast, out_slow = fast.step(action), slow.step(action)
-        assert np.array_equal(out_fast[0], out_slow[0]) and out_fast[1] == out_slow[1]
-    assert np.array_equal(fast.physics.data.qvel, slow.physics.data.qvel)
-
-
 def test_vector_bad_actions():
     envs = R.ReacherVectorEnv(num_envs=2)
     with pytest.raises(RuntimeError, match="reset"):
