@@ -44,6 +44,8 @@ class Row:
     """The settings of ``reproduce_report``'s probes its runs changed (``hand_obs``, ``goal_size``, ``goal_speed``)."""
     note: str = ""
     """How its runs came about, where that is not plain from the keys (a probe cut short, runs under another key)."""
+    achieved_at: str = "circle"
+    """Where its runs' relabelled goals near the hand went (``reacher_env.relabel_goals``; runs before it: circle)."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
@@ -100,6 +102,29 @@ EVAL_SEEDS = {1: range(100, 120), 20: range(100, 110)}
 """The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
 EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
 EVAL_20ARM = Row("default, twenty arms, evaluation seeds", run_keys("eval", 20, "", list(EVAL_SEEDS[20])), arms=20)
+# Issue 36's choice: candidates on tuning seeds 100-119 (the evaluation seeds before, now seen), by the rule below,
+# stated before their runs (commit aee424d). A candidate's row lists every seed; the runs so far count.
+CHOICE_SEEDS = range(100, 120)
+"""The tuning seeds issue 36's candidates run on, in this order."""
+CHOICE_SOLVED_SHARE = 0.95
+"""The rule's condition: at least this share of a candidate's seeds solved within the budget ..."""
+CHOICE_PERCENTILE = 90
+"""... and, among those that meet it, the smallest this percentile of minutes to solve (unsolved: the budget's)."""
+CHOICE_MIN_SEEDS = 5
+"""A candidate is judged on at least this many seeds ..."""
+CHOICE_BUDGET = 200
+"""... each given this many episodes."""
+CHOICE_DEFAULT = dataclasses.replace(EVAL_1ARM, name="the default (5 updates of batch 256), evaluated before",
+                                     note="frozen and run once on these seeds before they were tuning seeds, "
+                                          "on the update with flat weight vectors (Intel Xeon)")
+CHOICE_CONTROL = Row("the control: 15 updates of batch 128 every 10 steps",
+                     run_keys("tuning", 1, "_twin", list(CHOICE_SEEDS)), fields=SCHEDULE_15X128,
+                     note="extends the previous default's row (seeds 0-13) to seeds 100-119")
+CHOICE_AT_HAND = Row("the default with relabelled goals at the hand", run_keys("tuning", 1, "_at_hand",
+                                                                             list(CHOICE_SEEDS)),
+                     achieved_at="hand")
+CHOICES = [CHOICE_DEFAULT, CHOICE_CONTROL, CHOICE_AT_HAND]
+"""Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
                          dynamics="unity")

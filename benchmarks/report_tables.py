@@ -24,6 +24,7 @@ import math
 import os
 import re
 from collections import Counter
+from typing import Any
 
 import diagnose
 import numpy as np
@@ -41,6 +42,12 @@ from records import (
 from report_rows import (
     ABLATIONS,
     ABLATIONS_20ARM,
+    CHOICE_BUDGET,
+    CHOICE_MIN_SEEDS,
+    CHOICE_PERCENTILE,
+    CHOICE_SEEDS,
+    CHOICE_SOLVED_SHARE,
+    CHOICES,
     DEFAULT_1ARM,
     DEFAULT_UNITY_1ARM,
     EVAL_1ARM,
@@ -474,6 +481,7 @@ def tables(data: dict) -> dict[str, str]:
         "template_probes": template_probe_table(data),
         "course_recipes": course_table(data),
         "diagnose": diagnose.summary_table(_diagnosed(data)),
+        "choice": choice_table(data),
         "algorithm": algorithm_text(),
         "profile": profile_table(data),
         "physics_rule": physics_rule_table(data),
@@ -485,6 +493,57 @@ def tables(data: dict) -> dict[str, str]:
 def seconds_an_episode(entries: list[dict]) -> float:
     """Wall seconds an episode over recorded runs, each weighted by its episodes."""
     return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+
+def minutes_to_solve(entries: list[dict]) -> np.ndarray:
+    """Each run's minutes to solve, an unsolved run's at its whole budget (issue 36's rule), (runs,).
+
+    A run that stopped unsolved before its budget counts at its budget in its own seconds an episode.
+    """
+    return np.array([e["solved_minutes"] if e["solved_minutes"] is not None
+                     else e["wall_minutes"] * e["budget"] / e["episodes_run"] for e in entries])
+
+
+def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
+    """Issue 36's rule on each candidate's runs so far: solved share, percentile minutes, and which one it picks.
+
+    Among the rows with at least ``CHOICE_MIN_SEEDS`` runs and at least ``CHOICE_SOLVED_SHARE`` of them solved,
+    the one with the smallest ``CHOICE_PERCENTILE``-th percentile of :func:`minutes_to_solve` is ``chosen``.
+    """
+    out = []
+    for row in rows:
+        runs = load_entries(data, [k for k in row.keys if k in data])
+        if any(e["budget"] != CHOICE_BUDGET for e in runs):
+            raise ValueError(f"{row.name}: the rule compares runs of {CHOICE_BUDGET} episodes, got budgets "
+                             f"{sorted({e['budget'] for e in runs})}")
+        share = _solved(runs) / len(runs) if runs else 0.0
+        minutes = float(np.percentile(minutes_to_solve(runs), CHOICE_PERCENTILE)) if runs else math.inf
+        out.append(dict(row=row, runs=runs, share=share, minutes=minutes, chosen=False,
+                        eligible=len(runs) >= CHOICE_MIN_SEEDS and share >= CHOICE_SOLVED_SHARE))
+    eligible = [c for c in out if c["eligible"]]
+    if eligible:
+        min(eligible, key=lambda c: c["minutes"])["chosen"] = True
+    return out
+
+
+def choice_table(data: dict) -> str:
+    """Appendix A: issue 36's candidates on the tuning seeds 100-119, with the rule's figures."""
+    lines = [f"| configuration | seeds run | solved | median episodes (95% CI) | IQM (95% CI) "
+             f"| {CHOICE_PERCENTILE}th-percentile minutes | seconds an episode | machine | meets the rule |",
+             "|---" * 9 + "|"]
+    for c in choice(data, CHOICES):
+        runs = c["runs"]
+        if not runs:
+            continue
+        a = aggregates(runs)
+        verdict = "chosen" if c["chosen"] else "yes" if c["eligible"] else (
+            f"no: fewer than {CHOICE_MIN_SEEDS} seeds" if len(runs) < CHOICE_MIN_SEEDS
+            else f"no: under {CHOICE_SOLVED_SHARE:.0%} solved")
+        lines.append(f"| {c['row'].name} | {_seeds_text(runs)} | {a['solved']}/{a['runs']} "
+                     f"| {fmt(a['median'])} ({interval_text(a['median_ci'])}) | {fmt(a['iqm'])} "
+                     f"({interval_text(a['iqm_ci'])}) | {c['minutes']:.1f} | {seconds_an_episode(runs):.2f} "
+                     f"| {machines_text(runs)} | {verdict} |")
+    return "\n".join(lines)
 
 
 def _runs(data: dict, row: Row) -> list[dict]:
@@ -809,6 +868,9 @@ def figures(data: dict) -> dict[str, str]:
         if made.get(name, value) != value:
             raise ValueError(f"figure {name!r} is made twice, as {made[name]!r} and {value!r}")
         made[name] = value
+    made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
+                choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
+                choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):

@@ -108,12 +108,15 @@ def test_every_report_row_ran_the_config_it_names():
     """
 
 
-    for row in report_rows.ROWS:
+    so_far = [row.seeds(*(int(k.rsplit("seed", 1)[1]) for k in row.keys if k in RESULTS))
+              for row in report_rows.CHOICES]  # issue 36's candidates: the runs so far
+    for row in report_rows.ROWS + so_far:
         entries = records.load_entries(RESULTS, row.keys)  # raises if a listed run is missing
         assert entries, row.name
         for e in entries:
             assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
             assert e["arms"] == row.arms and e["dynamics"] == row.dynamics, e["key"]
+            assert e.get("achieved_at", "circle") == row.achieved_at, e["key"]
             if e["key"].startswith("reproduce/"):
                 assert {k: e[k] for k in ENV_DEFAULTS} == {**ENV_DEFAULTS, **row.probe}, e["key"]
             else:

@@ -353,3 +353,28 @@ def test_every_greedy_evaluation_names_the_weights_it_scored():
     assert evaluated and all(e["eval_weights"] in results.EVAL_WEIGHTS for e in evaluated.values())
     assert evaluated["notebook"]["eval_weights"] == "checkpoint"
     assert all(e["eval_weights"] == "final" for k, e in evaluated.items() if "bench_solve" in e["command"])
+
+
+def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_and_the_seeds():
+    import report_tables as rt
+
+    def entry(seed, solved, minutes, episodes=200):
+        return dict(run(seed, solved, minutes), episodes_run=episodes, wall_minutes=episodes * 0.05,
+                    machine="AMD EPYC, 2 cores", eval_mean=30.0)
+
+    # unsolved at the whole budget: its own minutes when it ran out, scaled up when it stopped early
+    assert list(rt.minutes_to_solve([entry(0, 150, 7.0), entry(1, None, None), entry(2, None, None, 100)])) \
+        == [7.0, 10.0, 10.0]
+    rows = [report_rows.Row(name, [f"{name}/seed{s}" for s in range(20)]) for name in ("slow", "fast", "flaky", "few")]
+    data = {}
+    for s in range(20):
+        data[f"slow/seed{s}"] = entry(s, 150, 12.0 + s * 0.1)  # all solve, slowly
+        data[f"fast/seed{s}"] = entry(s, 150, 6.0 + s * 0.1) if s else entry(s, None, None)  # 19 of 20 solve
+        data[f"flaky/seed{s}"] = entry(s, 100, 3.0) if s > 1 else entry(s, None, None)  # 18 of 20: under 95%
+    data.update({f"few/seed{s}": entry(s, 100, 1.0) for s in range(4)})  # fast, but 4 seeds only
+    picked = {c["row"].name: c for c in rt.choice(data, rows)}
+    assert [picked[n]["eligible"] for n in ("slow", "fast", "flaky", "few")] == [True, True, False, False]
+    assert picked["fast"]["chosen"] and not picked["slow"]["chosen"]
+    assert picked["fast"]["share"] == 0.95 and len(picked["few"]["runs"]) == 4
+    # the fast row's 90th percentile reaches its unsolved run's budget minutes (10.0) only through the top 10%
+    assert picked["fast"]["minutes"] == pytest.approx(np.percentile([10.0] + [6.0 + s * 0.1 for s in range(1, 20)], 90))
