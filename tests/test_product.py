@@ -110,6 +110,7 @@ def test_every_report_row_ran_the_config_it_names():
 
     so_far = [row.seeds(*(int(k.rsplit("seed", 1)[1]) for k in row.keys if k in RESULTS))
               for row in report_rows.CHOICES]  # issue 36's candidates: the runs so far
+    so_far = [row for row in so_far if row.keys]
     for row in report_rows.ROWS + so_far:
         entries = records.load_entries(RESULTS, row.keys)  # raises if a listed run is missing
         assert entries, row.name
