@@ -117,13 +117,16 @@ CHOICE_BUDGET = 200
 CHOICE_DEFAULT = dataclasses.replace(EVAL_1ARM, name="the default (5 updates of batch 256), evaluated before",
                                      note="frozen and run once on these seeds before they were tuning seeds, "
                                           "on the update with flat weight vectors (Intel Xeon)")
+CHOICE_DEFAULT_NOW = Row("the default (5 updates of batch 256)", run_keys("tuning", 1, "_u5b256", list(CHOICE_SEEDS)),
+                         note="extends the default's tuning row (seeds 0-4); on the update without flat vectors")
 CHOICE_CONTROL = Row("the control: 15 updates of batch 128 every 10 steps",
                      run_keys("tuning", 1, "_twin", list(CHOICE_SEEDS)), fields=SCHEDULE_15X128,
                      note="extends the previous default's row (seeds 0-13) to seeds 100-119")
 CHOICE_AT_HAND = Row("the default with relabelled goals at the hand", run_keys("tuning", 1, "_at_hand",
                                                                              list(CHOICE_SEEDS)),
-                     achieved_at="hand")
-CHOICES = [CHOICE_DEFAULT, CHOICE_CONTROL, CHOICE_AT_HAND]
+                     achieved_at="hand",
+                     note="stopped after its first seed, which it did not solve where the default did (appendix D)")
+CHOICES = [CHOICE_DEFAULT, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),

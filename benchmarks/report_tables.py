@@ -42,6 +42,7 @@ from records import (
 from report_rows import (
     ABLATIONS,
     ABLATIONS_20ARM,
+    CHOICE_AT_HAND,
     CHOICE_BUDGET,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
@@ -871,6 +872,12 @@ def figures(data: dict) -> dict[str, str]:
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
+    at_hand = load_entries(data, [k for k in CHOICE_AT_HAND.keys if k in data])
+    if at_hand:  # the candidate's first seed, beside the default's diagnosis run of that seed
+        first = min(at_hand, key=lambda e: e["seed"])
+        made.update(at_hand_seed=str(first["seed"]), at_hand_best=f"{first['best_mean100']:.2f}",
+                    at_hand_solved=str(first["solved_episode"]),
+                    at_hand_default_solved=str(data[f"diagnose/1arm/seed{first['seed']}"]["solved_episode"]))
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):
