@@ -869,6 +869,12 @@ def figures(data: dict) -> dict[str, str]:
         if made.get(name, value) != value:
             raise ValueError(f"figure {name!r} is made twice, as {made[name]!r} and {value!r}")
         made[name] = value
+    import reproduce_report
+
+    bench = reproduce_report.COURSE_RECIPES["benchmark"]
+    made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
+                bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
+                nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
