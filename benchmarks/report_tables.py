@@ -875,6 +875,12 @@ def figures(data: dict) -> dict[str, str]:
     made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
                 bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
                 nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
+    env = {r["what"]: r for r in data["speed/env"]["rows"]}
+    fast, numpy_path = env["one arm, steps/s (baseline: Reacher-v5)"], \
+        env["one arm through the N-arm path, steps/s (baseline: the one-arm fast path)"]
+    made.update(env_numpy_ratio=f"{numpy_path['ratio']:.2f}", env_fast_vs_v5=f"{fast['ratio']:.2f}",
+                env_numpy_vs_v5=f"{numpy_path['ours'] / fast['baseline']:.2f}",
+                env_fast_ms=f"{1000 * R.MAX_EPISODE_STEPS * (1 / numpy_path['ours'] - 1 / fast['ours']):.1f}")
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
