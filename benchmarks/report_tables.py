@@ -44,6 +44,7 @@ from report_rows import (
     ABLATIONS_20ARM,
     CHOICE_AT_HAND,
     CHOICE_BUDGET,
+    CHOICE_DEFAULT_NOW,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
     CHOICE_SEEDS,
@@ -884,6 +885,13 @@ def figures(data: dict) -> dict[str, str]:
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
+    now = load_entries(data, [k for k in CHOICE_DEFAULT_NOW.keys if k in data])
+    made.update(choice_default_runs=str(len(now)), choice_default_unsolved=str(len(now) - _solved(now)),
+                choice_default_at_most=str(len(CHOICE_SEEDS) - (len(now) - _solved(now))),
+                choice_seed_count=str(len(CHOICE_SEEDS)),
+                choice_default_unsolved_seeds=", ".join(
+                    f"{e['seed']} (best trailing mean {e['best_mean100']:.2f})"
+                    for e in sorted(now, key=lambda e: e["seed"]) if e["solved_episode"] is None))
     at_hand = load_entries(data, [k for k in CHOICE_AT_HAND.keys if k in data])
     if at_hand:  # the candidate's first seed, beside the default's diagnosis run of that seed
         first = min(at_hand, key=lambda e: e["seed"])
@@ -922,7 +930,9 @@ def figures(data: dict) -> dict[str, str]:
         if f"eval/1arm/seed{seed}" in data:  # the same seed's evaluation run, of the code and machine before
             before = data[f"eval/1arm/seed{seed}"]
             made[f"diagnose_{seed}_before_best"] = f"{before['best_mean100']:.2f}"
+            made[f"diagnose_{seed}_before_solved"] = str(before["solved_episode"])
             made["diagnose_before_machine"] = cpu_name(before["machine"])
+        made[f"diagnose_{seed}_best"] = f"{e['best_mean100']:.2f}"
     for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
                                     if f"random_play/{p}" in data)]:
         d = _short(d)
