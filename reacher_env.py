@@ -91,6 +91,8 @@ GOAL_HEIGHT = -1.0
 """The goal's circle lies this far above (negative: below) the shoulder."""
 UNIT_SPHERE_RADIUS = 0.5
 """Radius of Unity's unit sphere; the goal sphere's radius is goal_size times this."""
+ACHIEVED_AT = ("circle", "hand")
+"""Where :func:`relabel_goals` may put the goals near the hand: on the goals' circle, or at the hand itself."""
 HAND_GOAL_SPREAD = 1.25
 """Std of a relabelled goal's offset from the hand on each horizontal axis (half the goal sphere's radius)."""
 HAND_RADIUS = 1.0
@@ -847,8 +849,8 @@ def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Ge
     speed = goal_speed * rng.uniform(-1.0, 1.0, n)  # degrees per tick
     if not 0.0 <= achieved_share <= 1.0:
         raise ValueError(f"achieved_share must be in [0, 1], got {achieved_share!r}")
-    if achieved_at not in ("circle", "hand"):
-        raise ValueError(f"achieved_at must be 'circle' or 'hand', got {achieved_at!r}")
+    if achieved_at not in ACHIEVED_AT:
+        raise ValueError(f"achieved_at must be one of {ACHIEVED_AT}, got {achieved_at!r}")
     near = np.zeros(n, dtype=bool)
     if achieved_share > 0:  # drawn after the others, so that share 0 draws what it always drew
         near = rng.random(n) < achieved_share
@@ -891,8 +893,8 @@ def goal_relabeller(env: gym.Env | gym.vector.VectorEnv, achieved_at: str = "cir
                         f"got {type(env.unwrapped).__name__}")
     if task.deviation > 0:
         raise ValueError(f"relabel_goals draws goals that do not wobble; this env has deviation {task.deviation}")
-    if achieved_at not in ("circle", "hand"):
-        raise ValueError(f"achieved_at must be 'circle' or 'hand', got {achieved_at!r}")
+    if achieved_at not in ACHIEVED_AT:
+        raise ValueError(f"achieved_at must be one of {ACHIEVED_AT}, got {achieved_at!r}")
     return functools.partial(relabel_goals, goal_size=task.goal_size, goal_speed=task.goal_speed,
                              achieved_at=achieved_at)
 

@@ -109,7 +109,7 @@ def main() -> None:
                         help=f"probe: half-width of the last layers' uniform init (the paper's: {model.FINAL_INIT})")
     parser.add_argument("--layer-norm", action="store_true",
                         help="probe: LayerNorm after every hidden layer of both networks")
-    parser.add_argument("--achieved-at", choices=["circle", "hand"], default="circle",
+    parser.add_argument("--achieved-at", choices=reacher_env.ACHIEVED_AT, default="circle",
                         help="probe: where relabelled goals near the hand go (reacher_env.relabel_goals)")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
     parser.add_argument("--threads", type=int, default=None,

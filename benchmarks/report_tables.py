@@ -514,7 +514,7 @@ def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
     """
     out = []
     for row in rows:
-        runs = load_entries(data, [k for k in row.keys if k in data])
+        runs = load_entries(data, [k for k in row.keys if _has(data, k)])
         if any(e["budget"] != CHOICE_BUDGET for e in runs):
             raise ValueError(f"{row.name}: the rule compares runs of {CHOICE_BUDGET} episodes, got budgets "
                              f"{sorted({e['budget'] for e in runs})}")
@@ -529,7 +529,7 @@ def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
 
 
 def choice_table(data: dict) -> str:
-    """Appendix A: issue 36's candidates on the tuning seeds 100-119, with the rule's figures."""
+    """Appendix D: issue 36's candidates on the tuning seeds, with the rule's figures."""
     lines = [f"| configuration | seeds run | solved | median episodes (95% CI) | IQM (95% CI) "
              f"| {CHOICE_PERCENTILE}th-percentile minutes | seconds an episode | machine | meets the rule |",
              "|---" * 9 + "|"]
