@@ -58,23 +58,35 @@ def aggregates(entries: list[dict], reps: int = 20_000, seed: int = 0) -> dict[s
 @functools.cache
 def _aggregates(episodes: tuple[float, ...], reps: int, seed: int) -> dict[str, Any]:
     """:func:`aggregates` of the solve episodes (inf: unsolved); the same seed gives the same intervals."""
-    from rliable import library as rly
-    from rliable import metrics
-
     x = np.array(episodes, float)[:, None]  # (runs, tasks = 1)
-    with warnings.catch_warnings():
-        # rliable 1.2 hands arch the random_state that arch 7 deprecates (it still makes the intervals repeatable),
-        # and the percentiles of resamples with unsolved runs compute inf - inf: both handled here, so quiet.
-        warnings.simplefilter("ignore", FutureWarning)
-        warnings.simplefilter("ignore", RuntimeWarning)
-        point, interval = rly.get_interval_estimates(
-            {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
-            random_state=np.random.RandomState(seed))
+    # Trap: rliable 1.2's resampler draws from numpy's global generator and ignores random_state, so the
+    # intervals moved between processes. Seed the global generator for the call and put its state back.
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        point, interval = _interval_estimates(x, reps, seed)
+    finally:
+        np.random.set_state(saved)
     # A bound among unsolved runs comes back NaN (the percentile interpolates inf - inf): it is "> budget".
     interval = np.where(np.isnan(interval["x"]), math.inf, interval["x"])
     (median, iqm), ((median_lo, iqm_lo), (median_hi, iqm_hi)) = point["x"], interval
     return {"median": median, "median_ci": (median_lo, median_hi), "iqm": iqm, "iqm_ci": (iqm_lo, iqm_hi),
             "runs": len(x), "solved": int(np.isfinite(x).sum()), "worst": float(x.max())}
+
+
+def _interval_estimates(x: np.ndarray, reps: int, seed: int) -> tuple[dict, dict]:
+    """The percentile bootstrap (rliable's) of the median and IQM of x: (runs, 1) -> point (2,), interval (2, 2)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    with warnings.catch_warnings():
+        # rliable 1.2 hands arch the random_state that arch 7 deprecates, and the percentiles of resamples
+        # with unsolved runs compute inf - inf: both handled here, so quiet.
+        warnings.simplefilter("ignore", FutureWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return rly.get_interval_estimates(
+            {"x": x}, lambda s: np.array([np.median(s), metrics.aggregate_iqm(s)]), reps=reps,
+            random_state=np.random.RandomState(seed))
 
 
 def interval_text(ci: tuple[float, float]) -> str:

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import records
 import report_rows
@@ -189,6 +190,20 @@ def test_aggregates_order_an_unsolved_run_after_every_solved_one():
     assert half_unsolved["iqm"] == float("inf") and half_unsolved["median_ci"][1] == float("inf")
     assert "> budget" in records.interval_text(half_unsolved["median_ci"])
 
+
+
+def test_aggregates_repeat_whatever_numpys_global_generator_holds():
+    """rliable resamples from numpy's global generator: the intervals must not move with it, nor move it."""
+    episodes = (120.0, 135.0, 150.0, 151.0, 170.0, 199.0, float("inf"))
+    intervals = []
+    for state in (1, 2):
+        np.random.seed(state)
+        records._aggregates.cache_clear()
+        intervals.append(records._aggregates(episodes, 500, 0)["iqm_ci"])
+        after = np.random.rand()
+        np.random.seed(state)
+        assert after == np.random.rand(), "the caller's global generator was moved"
+    assert intervals[0] == intervals[1]
 
 @pytest.mark.audit
 def test_budget_records_timed_todays_variants():
