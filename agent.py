@@ -85,17 +85,21 @@ class DDPGConfig:
     normalize_obs: bool = True
     """Standardise observations with a running mean and std of those seen."""
     relabel_share: float = 0.8
-    """Share of each batch given fresh goals by the agent's ``relabel`` function (0: none, the paper's DDPG)."""
+    """Share of each batch given fresh goals by ``relabel`` (0: none, the paper's DDPG)."""
     relabel_achieved: float = 0.5
-    """Share of the relabelled goals put near the hand, HER's achieved goals (0: all drawn as at reset)."""
+    """Share of relabelled goals put near the hand, HER's achieved goals (0: all as at reset)."""
     twin_critics: bool = True
-    """TD3's clipped double Q: two critics, the target takes the smaller of their targets' values."""
+    """TD3's clipped double Q: two critics; the target takes the smaller target value."""
     target_noise: float = 0.0
     """TD3's target policy smoothing: std of Gaussian noise on the target action (0: none)."""
     target_noise_clip: float = 0.5
     """Bound on each target-action noise draw (TD3's c)."""
     policy_delay: int = 1
     """Critic updates per actor and target update (TD3: 2; DDPG: 1)."""
+    saturation_penalty: float = 0.0
+    """Actor-loss weight of the squared excess of pre-tanh outputs over ``saturation_bound`` (0: none)."""
+    saturation_bound: float = 2.0
+    """Pre-tanh size the saturation penalty leaves free."""
     actor_units: tuple[int, int] = (256, 128)
     """Hidden layer sizes of the actor."""
     critic_units: tuple[int, int] = (256, 128)
@@ -119,7 +123,7 @@ class DDPGConfig:
         if not 0.0 < self.ou_sigma_decay <= 1.0:
             raise ValueError(f"ou_sigma_decay must be in (0, 1], got {self.ou_sigma_decay!r}")
         for name in ("weight_decay", "ou_theta", "ou_sigma", "ou_sigma_min", "critic_grad_clip", "warmup",
-                     "target_noise", "target_noise_clip"):
+                     "target_noise", "target_noise_clip", "saturation_penalty", "saturation_bound"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         for name in ("relabel_share", "relabel_achieved"):
@@ -552,7 +556,14 @@ class Agent:
             return critic_loss.detach(), torch.tensor(math.nan)
         # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. The backward pass also fills
         # the critics' gradients; their next step clears them before its own.
-        actor_loss = -self.critics[0].from_standardised(z, self.actor.from_standardised(z)).mean()
+        pre = self.actor.preactivation(z)
+        actor_loss = -self.critics[0].from_standardised(z, torch.tanh(pre)).mean()
+        if cfg.saturation_penalty > 0:
+            # Trap: where |a| nears 1 the tanh passes the critic's gradient almost not at all, so an actor
+            # driven to its bounds can stay there for good (appendix D's seed 103). The hinge pulls only
+            # pre-activations beyond the bound back, so it leaves the policy inside the bound alone.
+            excess = F.relu(pre.abs() - cfg.saturation_bound)
+            actor_loss = actor_loss + cfg.saturation_penalty * excess.pow(2).mean()
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_optimizer.step()

@@ -126,7 +126,10 @@ CHOICE_AT_HAND = Row("the default with relabelled goals at the hand", run_keys("
                                                                              list(CHOICE_SEEDS)),
                      achieved_at="hand",
                      note="stopped after its first seed, which it did not solve where the default did (appendix D)")
-CHOICES = [CHOICE_DEFAULT, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND]
+CHOICE_SATURATION = Row("the default with the saturation penalty",
+                        run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)), fields=dict(saturation_penalty=1.0),
+                        note="hardest seeds first: 103 and 107, then 100-102")
+CHOICES = [CHOICE_DEFAULT, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
