@@ -47,6 +47,7 @@ from report_rows import (
     CHOICE_DEFAULT_NOW,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
+    CHOICE_SATURATION,
     CHOICE_SEEDS,
     CHOICE_SOLVED_SHARE,
     CHOICES,
@@ -605,6 +606,13 @@ def _solved(runs: list[dict]) -> int:
     return sum(e["solved_episode"] is not None for e in runs)
 
 
+def _outcome(run: dict) -> str:
+    """A run in a few words: "solved at N", or "not solved, best trailing mean X"."""
+    if run["solved_episode"] is not None:
+        return f"solved at {run['solved_episode']}"
+    return f"not solved, best trailing mean {run['best_mean100']:.2f}"
+
+
 def _best(runs: list[dict], episode: int) -> float:
     """The highest trailing-100 mean at ``episode`` among ``runs``."""
     return max(trailing_means(e["scores"])[episode - 1] for e in runs)
@@ -898,6 +906,14 @@ def figures(data: dict) -> dict[str, str]:
         made.update(at_hand_seed=str(first["seed"]), at_hand_best=f"{first['best_mean100']:.2f}",
                     at_hand_solved=str(first["solved_episode"]),
                     at_hand_default_solved=str(data[f"diagnose/1arm/seed{first['seed']}"]["solved_episode"]))
+    made.update(saturation_weight=f"{CHOICE_SATURATION.fields['saturation_penalty']:g}",
+                saturation_bound=f"{agent.DDPGConfig.saturation_bound:g}")
+    penalised = load_entries(data, [k for k in CHOICE_SATURATION.keys if k in data])
+    if penalised:  # each seed run so far, beside the default's run of it on today's update
+        default = {e["seed"]: e for e in now}
+        made["saturation_by_seed"] = "; ".join(
+            f"{e['seed']}: {_outcome(e)} (the default: {_outcome(default[e['seed']])})" if e["seed"] in default
+            else f"{e['seed']}: {_outcome(e)}" for e in penalised)
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):
