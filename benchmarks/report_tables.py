@@ -44,6 +44,7 @@ from report_rows import (
     ABLATIONS_20ARM,
     CHOICE_AT_HAND,
     CHOICE_BUDGET,
+    CHOICE_CONTROL,
     CHOICE_DEFAULT_NOW,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
@@ -606,6 +607,14 @@ def _solved(runs: list[dict]) -> int:
     return sum(e["solved_episode"] is not None for e in runs)
 
 
+def _beside(runs: list[dict], default: list[dict]) -> str:
+    """Each run's outcome by seed, beside the default's run of that seed where there is one."""
+    default_of = {e["seed"]: e for e in default}
+    return "; ".join(f"{e['seed']}: {_outcome(e)}" + (f" (the default: {_outcome(default_of[e['seed']])})"
+                                                      if e["seed"] in default_of else "")
+                     for e in sorted(runs, key=lambda e: e["seed"]))
+
+
 def _outcome(run: dict) -> str:
     """A run in a few words: "solved at N", or "not solved, best trailing mean X"."""
     if run["solved_episode"] is not None:
@@ -908,12 +917,10 @@ def figures(data: dict) -> dict[str, str]:
                     at_hand_default_solved=str(data[f"diagnose/1arm/seed{first['seed']}"]["solved_episode"]))
     made.update(saturation_weight=f"{CHOICE_SATURATION.fields['saturation_penalty']:g}",
                 saturation_bound=f"{agent.DDPGConfig.saturation_bound:g}")
-    penalised = load_entries(data, [k for k in CHOICE_SATURATION.keys if k in data])
-    if penalised:  # each seed run so far, beside the default's run of it on today's update
-        default = {e["seed"]: e for e in now}
-        made["saturation_by_seed"] = "; ".join(
-            f"{e['seed']}: {_outcome(e)} (the default: {_outcome(default[e['seed']])})" if e["seed"] in default
-            else f"{e['seed']}: {_outcome(e)}" for e in penalised)
+    for name, row in (("saturation", CHOICE_SATURATION), ("control", CHOICE_CONTROL)):
+        runs = load_entries(data, [k for k in row.keys if k in data])
+        if runs:
+            made[f"{name}_by_seed"] = _beside(runs, now)
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):
