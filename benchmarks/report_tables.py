@@ -253,6 +253,11 @@ def _has(data: dict, key: str) -> bool:
     return find_entry(data, key) is not None
 
 
+def _runs_so_far(data: dict, row: Row) -> list[dict]:
+    """The runs of ``row`` recorded so far (a candidate's sweep may stop or still be going)."""
+    return load_entries(data, [k for k in row.keys if _has(data, k)])
+
+
 def per_seed_table(data: dict, row: Row) -> str:
     """One line per run of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
     lines = ["| seed | `results.json` key | solved at episode | minutes to solve | best trailing-100 mean "
@@ -516,7 +521,7 @@ def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
     """
     out = []
     for row in rows:
-        runs = load_entries(data, [k for k in row.keys if _has(data, k)])
+        runs = _runs_so_far(data, row)
         if any(e["budget"] != CHOICE_BUDGET for e in runs):
             raise ValueError(f"{row.name}: the rule compares runs of {CHOICE_BUDGET} episodes, got budgets "
                              f"{sorted({e['budget'] for e in runs})}")
@@ -902,24 +907,24 @@ def figures(data: dict) -> dict[str, str]:
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
-    now = load_entries(data, [k for k in CHOICE_DEFAULT_NOW.keys if k in data])
+    now = _runs_so_far(data, CHOICE_DEFAULT_NOW)
     made.update(choice_default_runs=str(len(now)), choice_default_unsolved=str(len(now) - _solved(now)),
                 choice_default_at_most=str(len(CHOICE_SEEDS) - (len(now) - _solved(now))),
                 choice_seed_count=str(len(CHOICE_SEEDS)),
                 choice_default_unsolved_seeds=", ".join(
                     f"{e['seed']} (best trailing mean {e['best_mean100']:.2f})"
                     for e in sorted(now, key=lambda e: e["seed"]) if e["solved_episode"] is None))
-    at_hand = load_entries(data, [k for k in CHOICE_AT_HAND.keys if k in data])
+    at_hand = _runs_so_far(data, CHOICE_AT_HAND)
     if at_hand:  # the candidate's first seed, beside the default's diagnosis run of that seed
         first = min(at_hand, key=lambda e: e["seed"])
         made.update(at_hand_seed=str(first["seed"]), at_hand_best=f"{first['best_mean100']:.2f}",
                     at_hand_solved=str(first["solved_episode"]),
                     at_hand_default_solved=str(data[f"diagnose/1arm/seed{first['seed']}"]["solved_episode"]))
-    made.update(saturation_weight=f"{CHOICE_SATURATION.fields['saturation_penalty']:g}",
-                saturation_bound=f"{agent.DDPGConfig.saturation_bound:g}")
+    penalised = CHOICE_SATURATION.config(seed=0)  # the candidate's config, as its runs trained with
+    made.update(saturation_weight=f"{penalised['saturation_penalty']:g}",
+                saturation_bound=f"{penalised['saturation_bound']:g}")
     for name, row in (("saturation", CHOICE_SATURATION), ("control", CHOICE_CONTROL)):
-        runs = load_entries(data, [k for k in row.keys if k in data])
-        if runs:
+        if runs := _runs_so_far(data, row):
             made[f"{name}_by_seed"] = _beside(runs, now)
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
