@@ -52,7 +52,7 @@ class DDPGConfig:
 
     buffer_size: int = 100_000
     """Replay buffer capacity, in transitions."""
-    batch_size: int = 256
+    batch_size: int = 128
     """Transitions per gradient update."""
     gamma: float = 0.99
     """Discount factor."""
@@ -66,7 +66,7 @@ class DDPGConfig:
     """L2 weight decay of the critic."""
     learn_every: int = 10
     """Env steps between learning phases."""
-    learn_updates: int = 5
+    learn_updates: int = 15
     """Gradient updates in each learning phase."""
     warmup: int = 1_000
     """Transitions stored before the first update."""
@@ -140,8 +140,7 @@ class DDPGConfig:
         N arms bring N transitions a step, so for more than one arm (the
         course's version 2 has 20) the buffer holds 1e6 transitions, 50
         episodes of 20 arms; what else each preset changes for many arms is in
-        :data:`MANY_ARMS` (the default: TD3's other two tricks, and its own
-        learning schedule).
+        :data:`MANY_ARMS` (the default: TD3's other two tricks).
 
         Args:
             num_arms: Arms acting at once (1 for a single env).
@@ -174,14 +173,11 @@ MANY_ARMS_TD3: dict[str, Any] = dict(twin_critics=True, target_noise=0.2, policy
 
 One arm's default has the first alone, twin critics (Report.md compares them).
 """
-SCHEDULE_15X128: dict[str, Any] = dict(learn_updates=15, batch_size=128)
-"""15 updates of batch 128 every 10 steps (with the default ``learn_every``): the `ddpg` preset's schedule, and the
-default's for many arms. One arm's default makes 5 updates of batch 256 (Report.md weighs the two)."""
 _ADDITIONS_OFF: dict[str, Any] = dict(relabel_share=0.0, relabel_achieved=0.0, twin_critics=False,
                                       target_noise=0.0, policy_delay=1)
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
-    "ddpg": dict(_ADDITIONS_OFF, **SCHEDULE_15X128),
+    "ddpg": dict(_ADDITIONS_OFF),
     "report": dict(_ADDITIONS_OFF, learn_every=5, learn_updates=20, ou_sigma=0.1, ou_sigma_decay=1.0,
                    ou_sigma_min=0.0, batch_size=128, buffer_size=100_000, gamma=0.99, tau=1e-3,
                    lr_actor=1e-4, lr_critic=1e-4, normalize_obs=False, warmup=0, critic_grad_clip=1.0),
@@ -190,10 +186,10 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 - ``"default"``: the defaults, which the notebook trains: DDPG with goal
   relabelling on 80% of each batch, half of those goals near the hand, and
-  TD3's twin critics, on the fields' default schedule; for many arms, TD3's
-  other two tricks too and :data:`SCHEDULE_15X128` (:data:`MANY_ARMS`).
+  TD3's twin critics, learning 15 times on batches of 128 every 10 steps; for
+  many arms, TD3's other two tricks too (:data:`MANY_ARMS`).
 - ``"ddpg"``: the defaults with every addition to the paper's DDPG switched off
-  (goal relabelling and TD3's tricks), on :data:`SCHEDULE_15X128`.
+  (goal relabelling and TD3's tricks).
 - ``"report"``: the original report's DDPG: 20 updates every 5 steps, constant
   OU sigma 0.1, batch 128, buffer 1e5, gamma 0.99, tau 1e-3, learning rates
   1e-4, critic gradient clipping at 1, raw observations, learning from the
@@ -201,7 +197,7 @@ PRESETS: dict[str, dict[str, Any]] = {
   (every 5 steps, not 4; sigma 0.1, not the table's 0.01).
 """
 MANY_ARMS: dict[str, dict[str, Any]] = {
-    "default": dict(buffer_size=1_000_000, **SCHEDULE_15X128, **MANY_ARMS_TD3),
+    "default": dict(buffer_size=1_000_000, **MANY_ARMS_TD3),
     "ddpg": dict(buffer_size=1_000_000),  # every addition stays off
     "report": {},  # the report's settings as written, whatever the arms
 }

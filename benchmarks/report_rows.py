@@ -57,8 +57,10 @@ class Row:
         return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
 
 
-# 15 updates of batch 128 every 10 steps: twenty arms' and the `ddpg` preset's schedule.
-SCHEDULE_15X128 = agent.SCHEDULE_15X128
+SCHEDULE_15X128 = dict(learn_updates=15, batch_size=128)
+"""15 updates of batch 128 every 10 steps: the defaults' schedule, for one arm and many (chosen in appendix D)."""
+SCHEDULE_5X256 = dict(learn_updates=5, batch_size=256)
+"""5 updates of batch 256 every 10 steps: one arm's default before appendix D's choice."""
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.

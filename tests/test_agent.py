@@ -203,13 +203,13 @@ def test_preset_for_arms():
     assert A.DDPGConfig.for_arms(1) == A.DDPGConfig()
     cfg = A.DDPGConfig.for_arms(20, seed=4)
     assert cfg.seed == 4 and cfg.buffer_size == 1_000_000
-    # One arm has TD3's twin critics alone; many arms add its other two tricks, a larger buffer and the
-    # previous schedule; every other field stays one arm's.
+    # One arm has TD3's twin critics alone; many arms add its other two tricks and a larger buffer; every other
+    # field stays one arm's.
     one = A.DDPGConfig()
     assert one.twin_critics and one.target_noise == 0 and one.policy_delay == 1
-    assert (one.learn_updates, one.batch_size) == (5, 256) and (cfg.learn_updates, cfg.batch_size) == (15, 128)
+    assert (one.learn_every, one.learn_updates, one.batch_size) == (10, 15, 128)
     assert cfg.twin_critics and cfg.target_noise == 0.2 and cfg.policy_delay == 2
-    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.SCHEDULE_15X128, **A.MANY_ARMS_TD3)
+    assert cfg == A.DDPGConfig(seed=4, buffer_size=1_000_000, **A.MANY_ARMS_TD3)
     # The ddpg preset keeps every addition off, for any number of arms.
     assert A.DDPGConfig.for_arms(20, "ddpg") == A.DDPGConfig.for_arms(1, "ddpg", buffer_size=1_000_000)
     assert A.DDPGConfig.for_arms(20, twin_critics=False).twin_critics is False  # overrides come last
@@ -225,10 +225,9 @@ def test_presets_switch_off_every_addition_and_hold_the_reports_settings():
     for cfg in (ddpg, report):
         assert cfg.relabel_share == 0 and cfg.relabel_achieved == 0
         assert not cfg.twin_critics and cfg.target_noise == 0 and cfg.policy_delay == 1
-    # The ddpg preset differs from the defaults only in the additions, and keeps the previous schedule.
+    # The ddpg preset differs from the defaults only in the additions.
     changed = {f.name for f in dataclasses.fields(A.DDPGConfig) if getattr(default, f.name) != getattr(ddpg, f.name)}
-    assert changed == {"relabel_share", "relabel_achieved", "twin_critics", "learn_updates", "batch_size"}
-    assert (ddpg.learn_updates, ddpg.batch_size) == (15, 128)
+    assert changed == {"relabel_share", "relabel_achieved", "twin_critics"}
     assert (report.learn_every, report.learn_updates, report.ou_sigma, report.ou_sigma_decay) == (5, 20, 0.1, 1.0)
     assert (report.batch_size, report.buffer_size, report.gamma, report.tau) == (128, 100_000, 0.99, 1e-3)
     assert report.lr_actor == report.lr_critic == 1e-4 and report.actor_units == report.critic_units == (256, 128)

@@ -205,7 +205,7 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
             expected = tuple(map(int, units.groups())) if units else default.actor_units
             assert cfg.actor_units == cfg.critic_units == expected, name
     one = A.DDPGConfig()
-    assert bench_budget.VARIANTS["5 updates of batch 256 every 10 steps"] == dict(
+    assert bench_budget.VARIANTS["15 updates of batch 128 every 10 steps"] == dict(
         learn_updates=one.learn_updates, batch_size=one.batch_size)
 
 
