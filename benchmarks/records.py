@@ -14,6 +14,17 @@ from typing import Any
 
 import numpy as np
 
+NEVER_LEARNT_BELOW = 10.0
+"""A run that did not solve "never learnt" if its best trailing mean stayed under this (a third of the bar);
+otherwise it was cut off while climbing."""
+
+
+def unsolved_kinds(entries: list[dict]) -> tuple[int, int]:
+    """How many of the runs that did not solve never learnt, and how many were cut off while climbing."""
+    unsolved = [e["best_mean100"] for e in entries if e["solved_episode"] is None]
+    never = sum(best < NEVER_LEARNT_BELOW for best in unsolved)
+    return never, len(unsolved) - never
+
 
 def median_or_inf(values: list[float]) -> float:
     """Median where math.inf stands for an unsolved run (so it can be the answer)."""

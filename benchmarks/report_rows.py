@@ -57,37 +57,39 @@ class Row:
         return dataclasses.replace(self, keys=of_seeds(self.keys, seeds))
 
 
-SCHEDULE_15X128 = dict(learn_updates=15, batch_size=128)
-"""15 updates of batch 128 every 10 steps: the defaults' schedule, for one arm and many (chosen in appendix D)."""
 SCHEDULE_5X256 = dict(learn_updates=5, batch_size=256)
 """5 updates of batch 256 every 10 steps: one arm's default before appendix D's choice."""
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
-# One arm. The default: 5 updates of batch 256 every 10 steps, chosen over the previous schedule on tuning seeds 0-4.
-DEFAULT_1ARM = Row("default, one arm, tuning seeds", run_keys("tuning", 1, "_u5b256", list(range(5))))
-SMALL_1ARM = Row("one arm, the default with networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
-                 fields=dict(actor_units=(128, 64), critic_units=(128, 64)),
+# One arm. The default's schedule (15 updates of batch 128 every 10 steps): the twin-critic probe on seeds 0-13,
+# then appendix D's control on seeds 100-119, which chose it back over the cheaper schedule below.
+DEFAULT_1ARM = Row("default, one arm, tuning seeds",
+                   run_keys("tuning", 1, "_twin", [*range(14), 100, 101, 102, 103, 107]),
+                   note="the twin-critic probe: seeds 10, 2, 1, 9, 0 and 3-7 in that order, then 8 and 11-13; "
+                        "then appendix D's control: 100, then 103, 107, 101 and 102")
+U5B256_1ARM = Row("5 updates of batch 256 every 10 steps (the default before appendix D)",
+                  run_keys("tuning", 1, "_u5b256", list(range(5))), fields=SCHEDULE_5X256,
+                  note="chosen over the default's schedule on seeds 0-4; appendix D chose back")
+SMALL_1ARM = Row("one arm, 5 updates of batch 256, networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
+                 fields=dict(SCHEDULE_5X256, actor_units=(128, 64), critic_units=(128, 64)),
                  note="a cheaper candidate; it failed its first seed, so it stopped there")
 SCHEDULE_20ARM = Row("twenty arms, 5 updates of batch 256 every 10 steps", run_keys("tuning", 20, "_u5b256", [0, 1]),
-                     arms=20, fields=dict(learn_updates=5, batch_size=256),
+                     arms=20, fields=SCHEDULE_5X256,
                      note="seed 0 failed, so seed 1 was stopped by hand (flagged) and the probe ended")
-PREVIOUS_1ARM = Row("previous default (15 updates of batch 128 every 10 steps)",
-                    run_keys("tuning", 1, "_twin", list(range(14))), fields=SCHEDULE_15X128,
-                    note="the twin-critic probe: seeds 10, 2, 1, 9, 0 and 3-7 in that order, then 8 and 11-13")
-ONE_CRITIC_1ARM = Row("previous default without twin critics",
+ONE_CRITIC_1ARM = Row("the default without twin critics",
                       run_keys("sweep", 1, "", [0, 1, 3, 5, 6, 7, 8, 9, 10, 11, 12, 13])
                       + run_keys("tuning", 1, "_relabel0.8_achieved0.5", [2, 4]),
-                      fields=dict(SCHEDULE_15X128, twin_critics=False),
+                      fields=dict(twin_critics=False),
                       note="seeds 2 and 4 ran first, as a probe under another key")
-# The previous default with its additions taken away, one or more at a time, on seeds 0-4.
+# The default with its additions taken away, one or more at a time, on seeds 0-4.
 ABLATIONS = [
     ONE_CRITIC_1ARM.seeds(*range(5)),
     Row("without goals near the hand (`relabel_achieved` 0)", run_keys("tuning", 1, "_twin_achieved0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, relabel_achieved=0.0)),
+        fields=dict(relabel_achieved=0.0)),
     Row("without either", run_keys("tuning", 1, "_achieved0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, twin_critics=False, relabel_achieved=0.0)),
+        fields=dict(twin_critics=False, relabel_achieved=0.0)),
     Row("without relabelling (`relabel_share` 0)", run_keys("tuning", 1, "_twin_relabel0", list(range(5))),
-        fields=dict(SCHEDULE_15X128, relabel_share=0.0, relabel_achieved=0.0)),
+        fields=dict(relabel_share=0.0, relabel_achieved=0.0)),
     Row("without any addition (the `ddpg` preset)", run_keys("tuning", 1, "_ddpg", list(range(5))), preset="ddpg"),
 ]
 # Twenty arms: the default (TD3's three tricks, 15 updates of batch 128 every 10 steps).
@@ -96,14 +98,20 @@ FINAL_20ARM = Row("default, twenty arms, tuning seeds", run_keys("tuning", 20, "
 ABLATIONS_20ARM = [Row("twenty arms without TD3's tricks", run_keys("tuning", 20, "_learn10x15", list(range(6))),
                        arms=20, fields=TD3_OFF)]
 TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", [0, 1, 2, 3, 4, 9]),
-               fields=dict(SCHEDULE_15X128, target_noise=0.2, policy_delay=2))
-# The frozen default, run once on seeds that chose nothing (tuning used seeds 0-13 only): the headline's runs.
-TUNING_SEEDS = range(14)
-"""The seeds every config was chosen on."""
-EVAL_SEEDS = {1: range(100, 120), 20: range(100, 110)}
+               fields=dict(target_noise=0.2, policy_delay=2))
+# The frozen default, run once on seeds that chose nothing: the headline's runs.
+TUNING_SEEDS = (*range(14), *range(100, 120))
+"""The seeds every config was chosen on: 0-13, then 100-119 (the evaluation seeds before appendix D's choice)."""
+EVAL_SEEDS = {1: range(200, 220), 20: range(200, 210)}
 """The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
 EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
 EVAL_20ARM = Row("default, twenty arms, evaluation seeds", run_keys("eval", 20, "", list(EVAL_SEEDS[20])), arms=20)
+EVAL_BEFORE_1ARM = Row("the cheaper schedule, evaluated before", run_keys("eval", 1, "", list(range(100, 120))),
+                       fields=SCHEDULE_5X256,
+                       note="the default then, frozen and run once on these seeds before they were tuning seeds, "
+                            "on the update with flat weight vectors (Intel Xeon)")
+EVAL_BEFORE_20ARM = Row("default, twenty arms, evaluated before", run_keys("eval", 20, "", list(range(100, 110))),
+                        arms=20, note="frozen and run once on these seeds before they were tuning seeds (Intel Xeon)")
 # Issue 36's choice: candidates on tuning seeds 100-119 (the evaluation seeds before, now seen), by the rule below,
 # stated before their runs (commit aee424d). A candidate's row lists every seed; the runs so far count.
 CHOICE_SEEDS = range(100, 120)
@@ -116,26 +124,25 @@ CHOICE_MIN_SEEDS = 5
 """A candidate is judged on at least this many seeds ..."""
 CHOICE_BUDGET = 200
 """... each given this many episodes."""
-CHOICE_DEFAULT = dataclasses.replace(EVAL_1ARM, name="the default (5 updates of batch 256), evaluated before",
-                                     note="frozen and run once on these seeds before they were tuning seeds, "
-                                          "on the update with flat weight vectors (Intel Xeon)")
-CHOICE_DEFAULT_NOW = Row("the default (5 updates of batch 256)", run_keys("tuning", 1, "_u5b256", list(CHOICE_SEEDS)),
-                         note="extends the default's tuning row (seeds 0-4); on the update without flat vectors")
-CHOICE_CONTROL = Row("the control: 15 updates of batch 128 every 10 steps",
-                     run_keys("tuning", 1, "_twin", list(CHOICE_SEEDS)), fields=SCHEDULE_15X128,
-                     note="extends the previous default's row (seeds 0-13) to seeds 100-119")
-CHOICE_AT_HAND = Row("the default with relabelled goals at the hand", run_keys("tuning", 1, "_at_hand",
-                                                                             list(CHOICE_SEEDS)),
-                     achieved_at="hand",
+CHOICE_DEFAULT = EVAL_BEFORE_1ARM
+CHOICE_DEFAULT_NOW = Row("the cheaper schedule: 5 updates of batch 256",
+                         run_keys("tuning", 1, "_u5b256", list(CHOICE_SEEDS)), fields=SCHEDULE_5X256,
+                         note="extends its tuning row (seeds 0-4); on the update without flat vectors")
+CHOICE_CONTROL = Row("15 updates of batch 128 every 10 steps (the control, now the default)",
+                     run_keys("tuning", 1, "_twin", list(CHOICE_SEEDS)),
+                     note="extends the default's tuning row (seeds 0-13) to seeds 100-119")
+CHOICE_AT_HAND = Row("the cheaper schedule, relabelled goals at the hand",
+                     run_keys("tuning", 1, "_at_hand", list(CHOICE_SEEDS)), fields=SCHEDULE_5X256, achieved_at="hand",
                      note="stopped after its first seed, which it did not solve where the default did (appendix D)")
-CHOICE_SATURATION = Row("the default with the saturation penalty",
-                        run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)), fields=dict(saturation_penalty=1.0),
+CHOICE_SATURATION = Row("the cheaper schedule, the saturation penalty",
+                        run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)),
+                        fields=dict(SCHEDULE_5X256, saturation_penalty=1.0),
                         note="hardest seeds first: 103 and 107, then 100-102")
 CHOICES = [CHOICE_DEFAULT, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
-DEFAULT_UNITY_1ARM = Row("one arm, the default on Unity's dynamics", run_keys("tuning", 1, "_unity", [0, 1]),
-                         dynamics="unity")
+DEFAULT_UNITY_1ARM = Row("one arm, 5 updates of batch 256, on Unity's dynamics",
+                         run_keys("tuning", 1, "_unity", [0, 1]), fields=SCHEDULE_5X256, dynamics="unity")
 PROBES = [
     SMALL_1ARM,
     DEFAULT_UNITY_1ARM,
@@ -198,7 +205,7 @@ STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 
-ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, *REPRODUCE, *TEMPLATE_PROBES, DEFAULT_1ARM, SCHEDULE_20ARM,
-                   PREVIOUS_1ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
+ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, EVAL_BEFORE_1ARM, EVAL_BEFORE_20ARM, *REPRODUCE, *TEMPLATE_PROBES,
+                   DEFAULT_1ARM, U5B256_1ARM, SCHEDULE_20ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""

@@ -30,6 +30,7 @@ import diagnose
 import numpy as np
 from random_play import FIT_LEVEL, PUBLIC_RANDOM
 from records import (
+    NEVER_LEARNT_BELOW,
     aggregates,
     find_entry,
     fmt,
@@ -38,6 +39,7 @@ from records import (
     solve_episodes,
     summarise,
     summary_row,
+    unsolved_kinds,
 )
 from report_rows import (
     ABLATIONS,
@@ -56,18 +58,19 @@ from report_rows import (
     DEFAULT_UNITY_1ARM,
     EVAL_1ARM,
     EVAL_20ARM,
+    EVAL_BEFORE_1ARM,
+    EVAL_BEFORE_20ARM,
     FINAL_20ARM,
     GOAL_PROBE,
     HAND_PROBE,
     ONE_CRITIC_1ARM,
     ORIGINAL_CURVE,
-    PREVIOUS_1ARM,
     PROBE_EPISODES,
     PROBES,
     REPORT_PRESET,
     REPORT_PRESET_PROBES,
     REPRODUCE,
-    SCHEDULE_15X128,
+    SCHEDULE_5X256,
     SCHEDULE_20ARM,
     STILL_LONG,
     STILL_PROBE,
@@ -77,6 +80,7 @@ from report_rows import (
     TEMPLATE_TEXT,
     TEMPLATE_UNITY,
     TUNING_SEEDS,
+    U5B256_1ARM,
     Row,
 )
 
@@ -211,9 +215,14 @@ def random_play_table(data: dict) -> str:
 
 
 def _seeds_text(entries: list[dict]) -> str:
-    seeds = sorted(e["seed"] for e in entries)
-    contiguous = seeds == list(range(seeds[0], seeds[-1] + 1))
-    return f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 2 else ", ".join(map(str, seeds))
+    """The entries' seeds, three or more consecutive ones as a range: "0-13, 100-103, 107"."""
+    seeds, parts, start = sorted(e["seed"] for e in entries), [], 0
+    for i in range(1, len(seeds) + 1):
+        if i == len(seeds) or seeds[i] != seeds[i - 1] + 1:
+            run = seeds[start:i]
+            parts += [f"{run[0]}-{run[-1]}"] if len(run) > 2 else [str(seed) for seed in run]
+            start = i
+    return ", ".join(parts)
 
 
 def cpu_name(machine: str) -> str:
@@ -466,18 +475,18 @@ def tables(data: dict) -> dict[str, str]:
         "headline": aggregate_table(data, [EVAL_1ARM, EVAL_20ARM, DEFAULT_1ARM, FINAL_20ARM]),
         "seeds_eval_1arm": per_seed_table(data, EVAL_1ARM),
         "seeds_eval_20arm": per_seed_table(data, EVAL_20ARM),
-        "schedule_seeds": paired_table(data, [PREVIOUS_1ARM, DEFAULT_1ARM]),
+        "schedule_seeds": paired_table(data, [DEFAULT_1ARM.seeds(*range(14)), U5B256_1ARM]),
         "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
-        "ablation": sweep_table(data, [PREVIOUS_1ARM.seeds(*range(5)), *ABLATIONS,  # five seeds in each one-arm row
+        "ablation": sweep_table(data, [DEFAULT_1ARM.seeds(*range(5)), *ABLATIONS,  # five seeds in each one-arm row
                                        FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in each twenty-arm row
         # 264: the episode at which the original report's run solved the Unity arm.
         "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES,
-                                            dataclasses.replace(PREVIOUS_1ARM, name="previous default").seeds(0, 1)],
+                                            DEFAULT_1ARM.seeds(0, 1)],
                                      at=(50, 100, 150, 200, 264, 300)),
         "probes": sweep_table(data, PROBES),
-        "twin": sweep_table(data, [PREVIOUS_1ARM, ONE_CRITIC_1ARM]),
-        "twin_seeds": paired_table(data, [PREVIOUS_1ARM, ONE_CRITIC_1ARM, TD3_1ARM]),
+        "twin": sweep_table(data, [DEFAULT_1ARM.seeds(*range(14)), ONE_CRITIC_1ARM]),
+        "twin_seeds": paired_table(data, [DEFAULT_1ARM.seeds(*range(14)), ONE_CRITIC_1ARM, TD3_1ARM]),
         "harness": harness_table(data),
         "sb3": sb3_table(data),
         "speed": speed_table(data),
@@ -612,11 +621,11 @@ def _solved(runs: list[dict]) -> int:
     return sum(e["solved_episode"] is not None for e in runs)
 
 
-def _beside(runs: list[dict], default: list[dict]) -> str:
-    """Each run's outcome by seed, beside the default's run of that seed where there is one."""
-    default_of = {e["seed"]: e for e in default}
-    return "; ".join(f"{e['seed']}: {_outcome(e)}" + (f" (the default: {_outcome(default_of[e['seed']])})"
-                                                      if e["seed"] in default_of else "")
+def _beside(runs: list[dict], other: list[dict], name: str) -> str:
+    """Each run's outcome by seed, beside ``other``'s run of that seed (``name``'s) where there is one."""
+    other_of = {e["seed"]: e for e in other}
+    return "; ".join(f"{e['seed']}: {_outcome(e)}" + (f" ({name}: {_outcome(other_of[e['seed']])})"
+                                                      if e["seed"] in other_of else "")
                      for e in sorted(runs, key=lambda e: e["seed"]))
 
 
@@ -655,8 +664,10 @@ def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
     solved_minutes = [e["solved_minutes"] for e in runs if e["solved_minutes"] is not None]
     cpus = sorted({cpu_name(e["machine"]) for e in runs})
     cores = sorted({e["machine"].split(", ")[1] for e in runs})
+    never, cut_off = unsolved_kinds(runs)
     return {f"{tag}_{name}": value for name, value in dict(
         runs=str(a["runs"]), seeds=_seeds_text(runs), solved=str(a["solved"]), budget=str(s["budget"]),
+        never_learnt=str(never), cut_off=str(cut_off),
         median=fmt(a["median"]), median_ci=interval_text(a["median_ci"]), iqm=fmt(a["iqm"]),
         iqm_ci=interval_text(a["iqm_ci"]), worst=fmt(a["worst"]), unsolved=str(len(bests)),
         unsolved_bests=_span(bests) if bests else "-", seconds=f"{seconds_an_episode(runs):.2f}",
@@ -668,23 +679,22 @@ def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
 def paragraph_figures(data: dict) -> dict[str, str]:
     """The figures of the headline and of section 5's paragraphs (schedule, ablation, speed, reproduction)."""
     made: dict[str, str] = {}
-    c, p = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_15X128)
+    c, cheap = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_5X256)
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
-                prev_updates=str(p.learn_updates), prev_batch=str(p.batch_size),
-                tuning_seeds=f"{TUNING_SEEDS[0]}-{TUNING_SEEDS[-1]}")
+                cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
+                tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
     for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("tuned", DEFAULT_1ARM),
-                     ("prev04", PREVIOUS_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
+                     ("before_1arm", EVAL_BEFORE_1ARM), ("before_20arm", EVAL_BEFORE_20ARM),
+                     ("cheap04", U5B256_1ARM), ("default04", DEFAULT_1ARM.seeds(*range(5))),
+                     ("schedule_20arm", SCHEDULE_20ARM)):
         made.update(row_figures(tag, _runs(data, row)))
-    # The schedule: the previous default's seeds 0-4 ran on another machine; here, their episodes at the
-    # default's seconds an episode times the ratio that bench_budget measured of the two schedules side by side.
+    made.update(row_figures("choice_control", _runs_so_far(data, CHOICE_CONTROL)),
+                never_learnt_below=f"{NEVER_LEARNT_BELOW:g}")
+    # The schedule's cost: bench_budget timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
-    now, before = budget["the default"], budget["15 updates of batch 128 every 10 steps"]
-    ratio = before["seconds"] / now["seconds"]
-    old_minutes = solve_episodes(_runs(data, PREVIOUS_1ARM.seeds(*range(5)))) \
-        * seconds_an_episode(_runs(data, DEFAULT_1ARM)) * ratio / 60
-    made.update(schedule_ratio=f"{ratio:.2f}", prev04_minutes_here=f"{float(np.median(old_minutes)):.1f}",
-                prev04_worst_minutes_here=f"{old_minutes.max():.1f}", budget_default_seconds=f"{now['seconds']:.2f}",
-                budget_previous_seconds=f"{before['seconds']:.2f}")
+    now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
+    made.update(schedule_ratio=f"{now['seconds'] / cheaper['seconds']:.2f}",
+                budget_default_seconds=f"{now['seconds']:.2f}", budget_cheap_seconds=f"{cheaper['seconds']:.2f}")
     # The ablation: each row's solved seeds, and the seed that stalled worst without either addition.
     for tag, row in zip(("no_twin", "no_near", "no_either", "no_relabel", "no_addition"), ABLATIONS, strict=True):
         made[f"{tag}_solved"] = str(_solved(_runs(data, row)))
@@ -810,8 +820,8 @@ def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
     plt.close(fig)
 
 
-PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, PREVIOUS_1ARM],
-                       "One arm: the default on evaluation and tuning seeds, and the previous default"),
+PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, EVAL_BEFORE_1ARM],
+                       "One arm: the default on evaluation and tuning seeds, and 5 updates of batch 256"),
          "seeds_20arm.png": ([EVAL_20ARM, FINAL_20ARM, SCHEDULE_20ARM],
                              "Twenty arms: the default on evaluation and tuning seeds, and one arm's schedule")}
 """The report's seed plots: file name, rows and title."""
@@ -925,7 +935,7 @@ def figures(data: dict) -> dict[str, str]:
                 saturation_bound=f"{penalised['saturation_bound']:g}")
     for name, row in (("saturation", CHOICE_SATURATION), ("control", CHOICE_CONTROL)):
         if runs := _runs_so_far(data, row):
-            made[f"{name}_by_seed"] = _beside(runs, now)
+            made[f"{name}_by_seed"] = _beside(runs, now, "the cheaper schedule")
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):

@@ -380,15 +380,15 @@ def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_
     assert picked["fast"]["minutes"] == pytest.approx(np.percentile([10.0] + [6.0 + s * 0.1 for s in range(1, 20)], 90))
 
 
-def test_runs_beside_the_default_read_each_seed_with_the_defaults_run_of_it():
-    """Appendix D's per-seed sentence: sorted by seed, the default's outcome only where it ran that seed."""
+def test_runs_beside_another_row_read_each_seed_with_its_run_of_it():
+    """Appendix D's per-seed sentence: sorted by seed, the other row's outcome only where it ran that seed."""
     import report_tables as rt
 
     runs = [{"seed": 107, "solved_episode": None, "best_mean100": 29.0},
             {"seed": 103, "solved_episode": 192, "best_mean100": 30.2},
             {"seed": 120, "solved_episode": 140, "best_mean100": 30.1}]
-    default = [{"seed": 103, "solved_episode": None, "best_mean100": 0.49},
-               {"seed": 107, "solved_episode": 171, "best_mean100": 30.0}]
-    assert rt._beside(runs, default) == (
-        "103: solved at 192 (the default: not solved, best trailing mean 0.49); "
-        "107: not solved, best trailing mean 29.00 (the default: solved at 171); 120: solved at 140")
+    other = [{"seed": 103, "solved_episode": None, "best_mean100": 0.49},
+             {"seed": 107, "solved_episode": 171, "best_mean100": 30.0}]
+    assert rt._beside(runs, other, "the other") == (
+        "103: solved at 192 (the other: not solved, best trailing mean 0.49); "
+        "107: not solved, best trailing mean 29.00 (the other: solved at 171); 120: solved at 140")
