@@ -889,6 +889,15 @@ def figures(data: dict) -> dict[str, str]:
                 nb_threads=nb["machine"].split(" with ")[-1], nb_checkpoint=str(nb["checkpoint_episode"]),
                 nb_selection=f"{best[1]:.2f}", nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
                 nb_eval_episodes=str(nb["eval_episodes"]))
+    # Where the notebook's run falls among the evaluation seeds, and its seed's run with another thread count.
+    made["nb_eval_sooner"] = str(sum(e["solved_episode"] is not None and e["solved_episode"] < nb["solved_episode"]
+                                     for e in _runs(data, EVAL_1ARM)))
+    threads = nb["machine"].split(" with ")[-1]
+    other = [e for e in _runs(data, DEFAULT_1ARM) if e["seed"] == nb["seed"] and not e["machine"].endswith(threads)]
+    if other:
+        count = int(other[0]["machine"].split(" with ")[-1].split()[0])
+        made.update(nb_other_threads=f"{count} thread" + ("s" if count != 1 else ""),
+                    nb_other_solved=str(other[0]["solved_episode"]))
     # How the evaluation seeds compare with the published results.
     runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
     one = summarise(runs)
