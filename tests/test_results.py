@@ -392,3 +392,26 @@ def test_runs_beside_another_row_read_each_seed_with_its_run_of_it():
     assert rt._beside(runs, other, "the other") == (
         "103: solved at 192 (the other: not solved, best trailing mean 0.49); "
         "107: not solved, best trailing mean 29.00 (the other: solved at 171); 120: solved at 140")
+
+
+def test_unsolved_runs_split_into_never_learnt_and_cut_off_at_the_threshold():
+    runs = [{"solved_episode": 150, "best_mean100": 30.2},
+            {"solved_episode": None, "best_mean100": records.NEVER_LEARNT_BELOW - 0.01},
+            {"solved_episode": None, "best_mean100": records.NEVER_LEARNT_BELOW},
+            {"solved_episode": None, "best_mean100": 0.5},
+            {"solved_episode": None, "best_mean100": 29.9}]
+    assert records.unsolved_kinds(runs) == (2, 2)
+    assert records.unsolved_kinds(runs[:1]) == (0, 0)
+
+
+def test_seeds_read_as_ranges_where_three_or_more_run_on():
+    import report_tables as rt
+
+    def text(*seeds: int) -> str:
+        return rt._seeds_text([{"seed": s} for s in seeds])
+
+    assert text(4, 0, 1, 2, 3) == "0-4"
+    assert text(0, 1) == "0, 1"
+    assert text(*range(14), *range(100, 120)) == "0-13, 100-119"
+    assert text(100, 101, 102, 103, 107) == "100-103, 107"
+    assert text(0, 1, 3, 5, 6, 7) == "0, 1, 3, 5-7"
