@@ -124,7 +124,6 @@ CHOICE_MIN_SEEDS = 5
 """A candidate is judged on at least this many seeds ..."""
 CHOICE_BUDGET = 200
 """... each given this many episodes."""
-CHOICE_DEFAULT = EVAL_BEFORE_1ARM
 CHOICE_DEFAULT_NOW = Row("the cheaper schedule: 5 updates of batch 256",
                          run_keys("tuning", 1, "_u5b256", list(CHOICE_SEEDS)), fields=SCHEDULE_5X256,
                          note="extends its tuning row (seeds 0-4); on the update without flat vectors")
@@ -138,7 +137,7 @@ CHOICE_SATURATION = Row("the cheaper schedule, the saturation penalty",
                         run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)),
                         fields=dict(SCHEDULE_5X256, saturation_penalty=1.0),
                         note="hardest seeds first: 103 and 107, then 100-102")
-CHOICES = [CHOICE_DEFAULT, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
+CHOICES = [EVAL_BEFORE_1ARM, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
 DEFAULT_UNITY_1ARM = Row("one arm, 5 updates of batch 256, on Unity's dynamics",

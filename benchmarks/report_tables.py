@@ -59,7 +59,6 @@ from report_rows import (
     EVAL_1ARM,
     EVAL_20ARM,
     EVAL_BEFORE_1ARM,
-    EVAL_BEFORE_20ARM,
     FINAL_20ARM,
     GOAL_PROBE,
     HAND_PROBE,
@@ -223,6 +222,12 @@ def _seeds_text(entries: list[dict]) -> str:
             parts += [f"{run[0]}-{run[-1]}"] if len(run) > 2 else [str(seed) for seed in run]
             start = i
     return ", ".join(parts)
+
+
+def _threads(machine: str) -> str:
+    """The torch threads of a results entry's ``machine`` line, as a sentence says them: "1 thread", "2 threads"."""
+    count = int(machine.split(" with ")[-1].split()[0])
+    return f"{count} thread" + ("s" if count != 1 else "")
 
 
 def cpu_name(machine: str) -> str:
@@ -683,8 +688,7 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
                 tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
-    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("tuned", DEFAULT_1ARM),
-                     ("before_1arm", EVAL_BEFORE_1ARM), ("before_20arm", EVAL_BEFORE_20ARM),
+    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_BEFORE_1ARM),
                      ("cheap04", U5B256_1ARM), ("default04", DEFAULT_1ARM.seeds(*range(5))),
                      ("schedule_20arm", SCHEDULE_20ARM)):
         made.update(row_figures(tag, _runs(data, row)))
@@ -886,20 +890,18 @@ def figures(data: dict) -> dict[str, str]:
                 nb_updates=str(cfg["learn_updates"]), nb_batch=str(cfg["batch_size"]),
                 nb_every=str(cfg["learn_every"]), nb_solved=str(nb["solved_episode"]),
                 nb_minutes=f"{nb['solved_minutes']:.2f}", nb_cpu=cpu_name(nb["machine"]),
-                nb_threads=nb["machine"].split(" with ")[-1], nb_checkpoint=str(nb["checkpoint_episode"]),
+                nb_threads=_threads(nb["machine"]), nb_checkpoint=str(nb["checkpoint_episode"]),
                 nb_selection=f"{best[1]:.2f}", nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
                 nb_eval_episodes=str(nb["eval_episodes"]))
-    # Where the notebook's run falls among the evaluation seeds, and its seed's run with another thread count.
-    made["nb_eval_sooner"] = str(sum(e["solved_episode"] is not None and e["solved_episode"] < nb["solved_episode"]
-                                     for e in _runs(data, EVAL_1ARM)))
-    threads = nb["machine"].split(" with ")[-1]
-    other = [e for e in _runs(data, DEFAULT_1ARM) if e["seed"] == nb["seed"] and not e["machine"].endswith(threads)]
-    if other:
-        count = int(other[0]["machine"].split(" with ")[-1].split()[0])
-        made.update(nb_other_threads=f"{count} thread" + ("s" if count != 1 else ""),
-                    nb_other_solved=str(other[0]["solved_episode"]))
-    # How the evaluation seeds compare with the published results.
+    # How the evaluation seeds compare with the published results, and where the notebook's run falls among them.
     runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
+    made["nb_eval_sooner"] = str(sum(e["solved_episode"] is not None and e["solved_episode"] < nb["solved_episode"]
+                                     for e in runs))
+    # The notebook's seed with another thread count: another run.
+    other = [e for e in _runs(data, DEFAULT_1ARM)
+             if e["seed"] == nb["seed"] and _threads(e["machine"]) != _threads(nb["machine"])]
+    if other:
+        made.update(nb_other_threads=_threads(other[0]["machine"]), nb_other_solved=str(other[0]["solved_episode"]))
     one = summarise(runs)
     original, best_public = OUTSIDE_FIGURES["original_solved"][0], OUTSIDE_FIGURES["best_public_1arm"][0]
     made.update(eval_1arm_median=fmt(one["median_episodes"]), eval_1arm_runs=str(one["runs"]),

@@ -415,3 +415,10 @@ def test_seeds_read_as_ranges_where_three_or_more_run_on():
     assert text(*range(14), *range(100, 120)) == "0-13, 100-119"
     assert text(100, 101, 102, 103, 107) == "100-103, 107"
     assert text(0, 1, 3, 5, 6, 7) == "0, 1, 3, 5-7"
+
+
+def test_thread_counts_read_from_a_machine_line():
+    import report_tables as rt
+
+    assert rt._threads("AMD EPYC, 2 cores, torch 2.13.0+cpu with 1 threads") == "1 thread"
+    assert rt._threads("Intel(R) Xeon(R) Processor, 2 cores, torch 2.13.0+cpu with 2 threads") == "2 threads"
