@@ -59,6 +59,7 @@ from report_rows import (
     EVAL_1ARM,
     EVAL_20ARM,
     EVAL_BEFORE_1ARM,
+    EVAL_BEFORE_20ARM,
     FINAL_20ARM,
     GOAL_PROBE,
     HAND_PROBE,
@@ -689,8 +690,8 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
                 tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
     for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_BEFORE_1ARM),
-                     ("cheap04", U5B256_1ARM), ("default04", DEFAULT_1ARM.seeds(*range(5))),
-                     ("schedule_20arm", SCHEDULE_20ARM)):
+                     ("before_20arm", EVAL_BEFORE_20ARM), ("cheap04", U5B256_1ARM),
+                     ("default04", DEFAULT_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
         made.update(row_figures(tag, _runs(data, row)))
     made.update(row_figures("choice_control", _runs_so_far(data, CHOICE_CONTROL)),
                 never_learnt_below=f"{NEVER_LEARNT_BELOW:g}")
