@@ -574,28 +574,27 @@ def _runs(data: dict, row: Row) -> list[dict]:
     return load_entries(data, row.keys)
 
 
-def _machine(entries: list[dict]) -> str:
-    """The one CPU a set of runs ran on; raises where they ran on several (minutes compare within one)."""
-    cpus = {cpu_name(e["machine"]) for e in entries}
-    if len(cpus) != 1:
-        raise ValueError(f"runs on several machines ({sorted(cpus)}): give their minutes per machine")
-    return cpus.pop()
-
-
 def aggregate_table(data: dict, rows: list[Row]) -> str:
-    """Section 5's table: solve rate, median and IQM with 95% intervals (rliable), worst seed, cost on one machine.
+    """Section 5's table: solve rate, median and IQM with 95% intervals (rliable), worst seed, cost by machine.
 
-    The cost is seconds an episode and median minutes to solve, on the one CPU a row's runs ran on.
+    The cost is seconds an episode and median minutes to solve. Minutes compare only within one machine, so
+    a row whose runs ran on several CPUs gives its cost for each, with that CPU's count of runs.
     """
     lines = ["| configuration | seeds (budget) | solved | median episodes (95% CI) | IQM (95% CI) | worst "
              "| seconds an episode | median minutes | machine |", "|---" * 9 + "|"]
     for row in rows:
         runs = _runs(data, row)
         a, s = aggregates(runs), summarise(runs)
+        by_cpu: dict[str, list[dict]] = {}
+        for e in runs:
+            by_cpu.setdefault(cpu_name(e["machine"]), []).append(e)
+        several = len(by_cpu) > 1
+        seconds = "; ".join(f"{seconds_an_episode(r):.2f}" for r in by_cpu.values())
+        minutes = "; ".join(fmt(summarise(r)["median_minutes"], 1) for r in by_cpu.values())
+        cpus = "; ".join(f"{cpu} ({len(r)} runs)" if several else cpu for cpu, r in by_cpu.items())
         lines.append(f"| {row.name} | {_seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
                      f"| {fmt(a['median'])} ({interval_text(a['median_ci'])}) | {fmt(a['iqm'])} "
-                     f"({interval_text(a['iqm_ci'])}) | {fmt(a['worst'])} | {seconds_an_episode(runs):.2f} "
-                     f"| {fmt(s['median_minutes'], 1)} | {_machine(runs)} |")
+                     f"({interval_text(a['iqm_ci'])}) | {fmt(a['worst'])} | {seconds} | {minutes} | {cpus} |")
     return "\n".join(lines)
 
 
@@ -920,12 +919,13 @@ def figures(data: dict) -> dict[str, str]:
     made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
                 bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
                 nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
-    env = {r["what"]: r for r in data["speed/env"]["rows"]}
-    fast, numpy_path = env["one arm, steps/s (baseline: Reacher-v5)"], \
-        env["one arm through the N-arm path, steps/s (baseline: the one-arm fast path)"]
-    made.update(env_numpy_ratio=f"{numpy_path['ratio']:.2f}", env_fast_vs_v5=f"{fast['ratio']:.2f}",
-                env_numpy_vs_v5=f"{numpy_path['ours'] / fast['baseline']:.2f}",
-                env_fast_ms=f"{1000 * R.MAX_EPISODE_STEPS * (1 / numpy_path['ours'] - 1 / fast['ours']):.1f}")
+    # bench_env since the one-arm fast path went: one arm steps through the N-arm path.
+    env = data["speed/env"]
+    one = next(r for r in env["rows"] if r["what"] == "one arm, steps/s (baseline: Reacher-v5)")
+    vec = next(r for r in env["rows"] if r["what"].endswith("arms, arm-steps/s (baseline: Reacher-v5)"))
+    made.update(env_one_vs_v5=f"{one['ratio']:.2f}", env_vec_vs_v5=f"{vec['ratio']:.2f}",
+                env_commit=env["commit"][:7], env_machine=cpu_name(env["machine"]),
+                env_episode_seconds=f"{R.MAX_EPISODE_STEPS / one['ours']:.2f}")
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))

@@ -422,3 +422,20 @@ def test_thread_counts_read_from_a_machine_line():
 
     assert rt._threads("AMD EPYC, 2 cores, torch 2.13.0+cpu with 1 threads") == "1 thread"
     assert rt._threads("Intel(R) Xeon(R) Processor, 2 cores, torch 2.13.0+cpu with 2 threads") == "2 threads"
+
+
+def test_the_headline_gives_a_row_on_several_machines_its_cost_on_each():
+    """Minutes compare only within one machine: a row mixing CPUs gets seconds and minutes per CPU, not pooled."""
+    import report_tables as rt
+
+    def entry(seed, cpu, minutes):
+        return dict(run(seed, 100, minutes), episodes_run=100, wall_minutes=minutes, best_mean100=30.1,
+                    machine=f"{cpu}, 2 cores, torch 2.13.0+cpu with 1 threads")
+
+    data = {f"r/seed{s}": entry(s, "AMD EPYC", 20.0) for s in range(3)}
+    data.update({f"r/seed{s}": entry(s, "Intel(R) Xeon(R) Processor", 10.0) for s in range(3, 5)})
+    one = {k: v for k, v in data.items() if "EPYC" in v["machine"]}
+    mixed, single = report_rows.Row("mixed", list(data)), report_rows.Row("one", list(one))
+    cells = [line.split(" | ") for line in rt.aggregate_table(data, [mixed, single]).splitlines()[2:]]
+    assert cells[0][-3:] == ["12.00; 6.00", "20.0; 10.0", "AMD EPYC (3 runs); Intel Xeon (2 runs) |"]
+    assert cells[1][-3:] == ["12.00", "20.0", "AMD EPYC |"]
