@@ -692,8 +692,11 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                      ("before_20arm", EVAL_BEFORE_20ARM), ("cheap04", U5B256_1ARM),
                      ("default04", DEFAULT_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
         made.update(row_figures(tag, _runs(data, row)))
-    made.update(row_figures("choice_control", _runs_so_far(data, CHOICE_CONTROL)),
-                never_learnt_below=f"{NEVER_LEARNT_BELOW:g}")
+    control = _runs_so_far(data, CHOICE_CONTROL)
+    unsolved_before = {e["seed"] for e in _runs(data, EVAL_BEFORE_1ARM) if e["solved_episode"] is None}
+    rescued = [e for e in control if e["seed"] in unsolved_before and e["solved_episode"] is not None]
+    made.update(row_figures("choice_control", control), never_learnt_below=f"{NEVER_LEARNT_BELOW:g}",
+                choice_control_rescued=_seeds_text(rescued) or "-")
     # The schedule's cost: bench_budget timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
