@@ -24,6 +24,7 @@ import math
 import os
 import re
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 import diagnose
@@ -506,6 +507,7 @@ def tables(data: dict) -> dict[str, str]:
         "course_recipes": course_table(data),
         "diagnose": diagnose.summary_table(_diagnosed(data)),
         "choice": choice_table(data),
+        "control_seeds": paired_table(data, [CHOICE_CONTROL, CHOICE_DEFAULT_NOW, EVAL_BEFORE_1ARM]),
         "algorithm": algorithm_text(),
         "profile": profile_table(data),
         "physics_rule": physics_rule_table(data),
@@ -634,6 +636,36 @@ def _beside(runs: list[dict], other: list[dict], name: str) -> str:
                      for e in sorted(runs, key=lambda e: e["seed"]))
 
 
+def _row(entry: dict, matches: Callable[[str], bool]) -> dict:
+    """The one row of a benchmark's entry whose ``what`` ``matches``; a clear error where none or several do."""
+    found = [r for r in entry["rows"] if matches(r["what"])]
+    if len(found) != 1:
+        raise ValueError(f"{entry['command']!r}: expected one matching row, found {len(found)} among "
+                         f"{[r['what'] for r in entry['rows']]}")
+    return found[0]
+
+
+def _check_one_config(runs: list[dict], name: str) -> None:
+    """Raises unless ``runs`` recorded one config, bar the seed, on the fields they all record.
+
+    A field that a later commit added (the saturation penalty's) is missing from older runs, which trained
+    without it; a field that two runs record with different values means two configs under one name.
+    """
+    configs = [{k: v for k, v in e["config"].items() if k != "seed"} for e in runs]
+    shared = set.intersection(*(set(c) for c in configs)) if configs else set()
+    differ = sorted(k for k in shared if len({repr(c[k]) for c in configs}) > 1)
+    if differ:
+        raise ValueError(f"{name}: its runs recorded different configs, in {differ}; expected one config")
+
+
+def _by_commit(runs: list[dict]) -> list[tuple[str, list[dict]]]:
+    """``runs`` grouped by the short commit they ran on, the group with the lowest seed first."""
+    groups: dict[str, list[dict]] = {}
+    for e in sorted(runs, key=lambda e: e["seed"]):
+        groups.setdefault(e["commit"][:7], []).append(e)
+    return list(groups.items())
+
+
 def _outcome(run: dict) -> str:
     """A run in a few words: "solved at N", or "not solved, best trailing mean X"."""
     if run["solved_episode"] is not None:
@@ -684,6 +716,7 @@ def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
 def paragraph_figures(data: dict) -> dict[str, str]:
     """The figures of the headline and of section 5's paragraphs (schedule, ablation, speed, reproduction)."""
     made: dict[str, str] = {}
+    runs_of: dict[str, list[dict]] = {}  # each row's runs, by its tag
     c, cheap = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_5X256)
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
@@ -691,11 +724,17 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_BEFORE_1ARM),
                      ("before_20arm", EVAL_BEFORE_20ARM), ("cheap04", U5B256_1ARM),
                      ("default04", DEFAULT_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
-        made.update(row_figures(tag, _runs(data, row)))
+        runs_of[tag] = _runs(data, row)
+        made.update(row_figures(tag, runs_of[tag]))
     control = _runs_so_far(data, CHOICE_CONTROL)
-    unsolved_before = {e["seed"] for e in _runs(data, EVAL_BEFORE_1ARM) if e["solved_episode"] is None}
-    rescued = [e for e in control if e["seed"] in unsolved_before and e["solved_episode"] is not None]
+    before = {e["seed"]: e for e in runs_of["before_1arm"]}
+    # The control's seeds that the cheaper schedule's evaluation left unsolved, and those of them it solved.
+    hard = [e for e in control if before[e["seed"]]["solved_episode"] is None]
+    rescued = [e for e in hard if e["solved_episode"] is not None]
     made.update(row_figures("choice_control", control), never_learnt_below=f"{NEVER_LEARNT_BELOW:g}",
+                choice_control_hard=str(len(hard)), choice_control_rescued_count=str(len(rescued)),
+                choice_control_share=f"{_solved(control) / len(control):.0%}",
+                choice_control_left=str(len(CHOICE_SEEDS) - len(control)),
                 choice_control_rescued=_seeds_text(rescued) or "-")
     # The schedule's cost: bench_budget timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
@@ -924,8 +963,8 @@ def figures(data: dict) -> dict[str, str]:
                 nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
     # bench_env since the one-arm fast path went: one arm steps through the N-arm path.
     env = data["speed/env"]
-    one = next(r for r in env["rows"] if r["what"] == "one arm, steps/s (baseline: Reacher-v5)")
-    vec = next(r for r in env["rows"] if r["what"].endswith("arms, arm-steps/s (baseline: Reacher-v5)"))
+    one = _row(env, lambda what: what == "one arm, steps/s (baseline: Reacher-v5)")
+    vec = _row(env, lambda what: what.endswith("arms, arm-steps/s (baseline: Reacher-v5)"))
     made.update(env_one_vs_v5=f"{one['ratio']:.2f}", env_vec_vs_v5=f"{vec['ratio']:.2f}",
                 env_commit=env["commit"][:7], env_machine=cpu_name(env["machine"]),
                 env_episode_seconds=f"{R.MAX_EPISODE_STEPS / one['ours']:.2f}")
@@ -948,9 +987,11 @@ def figures(data: dict) -> dict[str, str]:
     penalised = CHOICE_SATURATION.config(seed=0)  # the candidate's config, as its runs trained with
     made.update(saturation_weight=f"{penalised['saturation_penalty']:g}",
                 saturation_bound=f"{penalised['saturation_bound']:g}")
-    for name, row in (("saturation", CHOICE_SATURATION), ("control", CHOICE_CONTROL)):
-        if runs := _runs_so_far(data, row):
-            made[f"{name}_by_seed"] = _beside(runs, now, "the cheaper schedule")
+    if runs := _runs_so_far(data, CHOICE_SATURATION):
+        made["saturation_by_seed"] = _beside(runs, now, "the cheaper schedule")
+    control = _runs_so_far(data, CHOICE_CONTROL)
+    _check_one_config(control, CHOICE_CONTROL.name)  # the appendix says its commits trained one config
+    made["control_commits"] = "; ".join(f"{_seeds_text(group)} at {commit}" for commit, group in _by_commit(control))
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):

@@ -185,6 +185,36 @@ def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration
         "| 10 | solved at 110 | not in 200 (best trailing mean 15.52) | - |"]
 
 
+def test_one_config_check_allows_a_field_older_runs_lack_and_refuses_two_values():
+    import report_tables
+
+    old, new = {"config": {"seed": 1, "batch_size": 128}}, {"config": {"seed": 2, "batch_size": 128, "penalty": 0.0}}
+    report_tables._check_one_config([old, new], "ctl")  # the seed and a field the old run lacks are no difference
+    other = {"config": {"seed": 3, "batch_size": 256, "penalty": 0.0}}
+    with pytest.raises(ValueError, match=r"ctl: .*\['batch_size'\]"):
+        report_tables._check_one_config([old, new, other], "ctl")
+
+
+def test_runs_group_by_commit_in_seed_order():
+    import report_tables
+
+    runs = [{"seed": s, "commit": c * 40} for s, c in ((105, "c"), (100, "a"), (101, "b"), (104, "c"), (102, "b"))]
+    groups = report_tables._by_commit(runs)
+    assert [(commit, [e["seed"] for e in group]) for commit, group in groups] == [
+        ("a" * 7, [100]), ("b" * 7, [101, 102]), ("c" * 7, [104, 105])]
+
+
+def test_a_benchmark_row_missing_or_doubled_is_named_not_a_bare_stop_iteration():
+    import report_tables
+
+    entry = {"command": "python benchmarks/bench_env.py", "rows": [{"what": "one arm"}, {"what": "20 arms"}]}
+    assert report_tables._row(entry, lambda what: what == "one arm") == {"what": "one arm"}
+    with pytest.raises(ValueError, match="bench_env.py.*expected one matching row, found 0"):
+        report_tables._row(entry, lambda what: what == "two arms")
+    with pytest.raises(ValueError, match="found 2"):
+        report_tables._row(entry, lambda what: "arm" in what)
+
+
 def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
     import bench_budget
 
