@@ -572,6 +572,34 @@ def choice_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def control_standing(cands: list[dict[str, Any]]) -> tuple[str, str]:
+    """Where the rule leaves the control on its runs so far: section 2's sentence and appendix D's.
+
+    Args:
+        cands: :func:`choice`'s candidates, ``CHOICE_CONTROL`` among them.
+
+    Raises:
+        ValueError: where the rule now picks another candidate: the Report's account of the choice is then wrong.
+    """
+    control = next(c for c in cands if c["row"] is CHOICE_CONTROL)
+    other = [c["row"].name for c in cands if c["chosen"] and c is not control]
+    if other:
+        raise ValueError(f"the rule now picks {other[0]!r}, not the control; the Report says it chose the control")
+    share, left = f"{control['share']:.0%}", len(CHOICE_SEEDS) - len(control["runs"])
+    if left:
+        return ("A rule stated before the runs chose it (appendix D).",
+                f"On all its runs so far it solved {share}, with {left} of the {len(CHOICE_SEEDS)} seeds still "
+                "to run; the choice table's last column applies the rule to the runs so far.")
+    if control["chosen"]:
+        return ("A rule stated before the runs chose it, and still does on all its seeds (appendix D).",
+                f"On all {len(CHOICE_SEEDS)} seeds it solved {share}, at least the rule's "
+                f"{CHOICE_SOLVED_SHARE:.0%}, and the rule still picks it (the choice table's last column).")
+    return (f"A rule stated before the runs chose it; on all {len(CHOICE_SEEDS)} seeds no candidate meets "
+            "the rule (appendix D).",
+            f"On all {len(CHOICE_SEEDS)} seeds it solved {share}, under the rule's {CHOICE_SOLVED_SHARE:.0%}: "
+            "applied to every tuning seed, the rule is met by no candidate (the choice table's last column).")
+
+
 def _runs(data: dict, row: Row) -> list[dict]:
     return load_entries(data, row.keys)
 
@@ -587,9 +615,7 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
     for row in rows:
         runs = _runs(data, row)
         a, s = aggregates(runs), summarise(runs)
-        by_cpu: dict[str, list[dict]] = {}
-        for e in runs:
-            by_cpu.setdefault(cpu_name(e["machine"]), []).append(e)
+        by_cpu = _group(runs, lambda e: cpu_name(e["machine"]))
         several = len(by_cpu) > 1
         seconds = "; ".join(f"{seconds_an_episode(r):.2f}" for r in by_cpu.values())
         minutes = "; ".join(fmt(summarise(r)["median_minutes"], 1) for r in by_cpu.values())
@@ -658,12 +684,17 @@ def _check_one_config(runs: list[dict], name: str) -> None:
         raise ValueError(f"{name}: its runs recorded different configs, in {differ}; expected one config")
 
 
+def _group(runs: list[dict], key: Callable[[dict], str]) -> dict[str, list[dict]]:
+    """``runs`` grouped by ``key``, in the order each group first appears in ``runs``."""
+    groups: dict[str, list[dict]] = {}
+    for e in runs:
+        groups.setdefault(key(e), []).append(e)
+    return groups
+
+
 def _by_commit(runs: list[dict]) -> list[tuple[str, list[dict]]]:
     """``runs`` grouped by the short commit they ran on, the group with the lowest seed first."""
-    groups: dict[str, list[dict]] = {}
-    for e in sorted(runs, key=lambda e: e["seed"]):
-        groups.setdefault(e["commit"][:7], []).append(e)
-    return list(groups.items())
+    return list(_group(sorted(runs, key=lambda e: e["seed"]), lambda e: e["commit"][:7]).items())
 
 
 def _outcome(run: dict) -> str:
@@ -671,6 +702,13 @@ def _outcome(run: dict) -> str:
     if run["solved_episode"] is not None:
         return f"solved at {run['solved_episode']}"
     return f"not solved, best trailing mean {run['best_mean100']:.2f}"
+
+
+def _unsolved_text(runs: list[dict]) -> str:
+    """The runs that did not solve, by seed, each "never learnt" or "cut off" with its best trailing mean."""
+    return ", ".join(f"{e['seed']} ({'never learnt' if e['best_mean100'] < NEVER_LEARNT_BELOW else 'cut off'}, "
+                     f"best trailing mean {e['best_mean100']:.2f})"
+                     for e in sorted(runs, key=lambda e: e["seed"]) if e["solved_episode"] is None) or "-"
 
 
 def _best(runs: list[dict], episode: int) -> float:
@@ -733,9 +771,9 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     rescued = [e for e in hard if e["solved_episode"] is not None]
     made.update(row_figures("choice_control", control), never_learnt_below=f"{NEVER_LEARNT_BELOW:g}",
                 choice_control_hard=str(len(hard)), choice_control_rescued_count=str(len(rescued)),
-                choice_control_share=f"{_solved(control) / len(control):.0%}",
-                choice_control_left=str(len(CHOICE_SEEDS) - len(control)),
-                choice_control_rescued=_seeds_text(rescued) or "-")
+                choice_control_rescued=_seeds_text(rescued) or "-",
+                choice_control_unsolved_seeds=_unsolved_text(control))
+    made["choice_rule_said"], made["choice_control_standing"] = control_standing(choice(data, CHOICES))
     # The schedule's cost: bench_budget timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
@@ -975,9 +1013,7 @@ def figures(data: dict) -> dict[str, str]:
     made.update(choice_default_runs=str(len(now)), choice_default_unsolved=str(len(now) - _solved(now)),
                 choice_default_at_most=str(len(CHOICE_SEEDS) - (len(now) - _solved(now))),
                 choice_seed_count=str(len(CHOICE_SEEDS)),
-                choice_default_unsolved_seeds=", ".join(
-                    f"{e['seed']} (best trailing mean {e['best_mean100']:.2f})"
-                    for e in sorted(now, key=lambda e: e["seed"]) if e["solved_episode"] is None))
+                choice_default_unsolved_seeds=_unsolved_text(now))
     at_hand = _runs_so_far(data, CHOICE_AT_HAND)
     if at_hand:  # the candidate's first seed, beside the default's diagnosis run of that seed
         first = min(at_hand, key=lambda e: e["seed"])

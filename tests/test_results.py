@@ -410,6 +410,24 @@ def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_
     assert picked["fast"]["minutes"] == pytest.approx(np.percentile([10.0] + [6.0 + s * 0.1 for s in range(1, 20)], 90))
 
 
+def test_the_controls_standing_reads_the_rule_on_its_runs_so_far_and_on_all_its_seeds():
+    import report_tables as rt
+
+    def cand(row, solved, runs, chosen=False):
+        return dict(row=row, runs=[{}] * runs, share=solved / runs, chosen=chosen)
+
+    other = report_rows.Row("other", [])
+    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 15, 16), cand(other, 5, 7)])
+    assert said == "A rule stated before the runs chose it (appendix D)."
+    assert "solved 94%, with 4 of the 20 seeds still to run" in standing
+    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 19, 20, chosen=True)])
+    assert "still does on all its seeds" in said and "On all 20 seeds it solved 95%" in standing
+    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 18, 20)])
+    assert "no candidate meets the rule" in said and "solved 90%, under the rule's 95%" in standing
+    with pytest.raises(ValueError, match="the rule now picks 'other', not the control"):
+        rt.control_standing([cand(rt.CHOICE_CONTROL, 18, 20), cand(other, 20, 20, chosen=True)])
+
+
 def test_runs_beside_another_row_read_each_seed_with_its_run_of_it():
     """Appendix D's per-seed sentence: sorted by seed, the other row's outcome only where it ran that seed."""
     import report_tables as rt
@@ -422,6 +440,17 @@ def test_runs_beside_another_row_read_each_seed_with_its_run_of_it():
     assert rt._beside(runs, other, "the other") == (
         "103: solved at 192 (the other: not solved, best trailing mean 0.49); "
         "107: not solved, best trailing mean 29.00 (the other: solved at 171); 120: solved at 140")
+
+
+def test_the_unsolved_runs_read_by_seed_with_their_kind():
+    import report_tables as rt
+
+    runs = [{"seed": 118, "solved_episode": None, "best_mean100": records.NEVER_LEARNT_BELOW - 4.79},
+            {"seed": 100, "solved_episode": 120, "best_mean100": 30.1},
+            {"seed": 114, "solved_episode": None, "best_mean100": 29.59}]
+    assert rt._unsolved_text(runs) == ("114 (cut off, best trailing mean 29.59), "
+                                       "118 (never learnt, best trailing mean 5.21)")
+    assert rt._unsolved_text(runs[1:2]) == "-"
 
 
 def test_unsolved_runs_split_into_never_learnt_and_cut_off_at_the_threshold():
