@@ -19,10 +19,15 @@ NEVER_LEARNT_BELOW = 10.0
 otherwise it was cut off while climbing."""
 
 
+def never_learnt(entry: dict) -> bool:
+    """Whether a run that did not solve never learnt (else it was cut off while climbing)."""
+    return entry["best_mean100"] < NEVER_LEARNT_BELOW
+
+
 def unsolved_kinds(entries: list[dict]) -> tuple[int, int]:
     """How many of the runs that did not solve never learnt, and how many were cut off while climbing."""
-    unsolved = [e["best_mean100"] for e in entries if e["solved_episode"] is None]
-    never = sum(best < NEVER_LEARNT_BELOW for best in unsolved)
+    unsolved = [e for e in entries if e["solved_episode"] is None]
+    never = sum(never_learnt(e) for e in unsolved)
     return never, len(unsolved) - never
 
 

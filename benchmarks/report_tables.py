@@ -37,6 +37,7 @@ from records import (
     fmt,
     interval_text,
     load_entries,
+    never_learnt,
     solve_episodes,
     summarise,
     summary_row,
@@ -706,7 +707,7 @@ def _outcome(run: dict) -> str:
 
 def _unsolved_text(runs: list[dict]) -> str:
     """The runs that did not solve, by seed, each "never learnt" or "cut off" with its best trailing mean."""
-    return ", ".join(f"{e['seed']} ({'never learnt' if e['best_mean100'] < NEVER_LEARNT_BELOW else 'cut off'}, "
+    return ", ".join(f"{e['seed']} ({'never learnt' if never_learnt(e) else 'cut off'}, "
                      f"best trailing mean {e['best_mean100']:.2f})"
                      for e in sorted(runs, key=lambda e: e["seed"]) if e["solved_episode"] is None) or "-"
 
@@ -773,6 +774,8 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                 choice_control_hard=str(len(hard)), choice_control_rescued_count=str(len(rescued)),
                 choice_control_rescued=_seeds_text(rescued) or "-",
                 choice_control_unsolved_seeds=_unsolved_text(control))
+    _check_one_config(control, CHOICE_CONTROL.name)  # the appendix says its commits trained one config
+    made["control_commits"] = "; ".join(f"{_seeds_text(group)} at {commit}" for commit, group in _by_commit(control))
     made["choice_rule_said"], made["choice_control_standing"] = control_standing(choice(data, CHOICES))
     # The schedule's cost: bench_budget timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
@@ -1025,9 +1028,6 @@ def figures(data: dict) -> dict[str, str]:
                 saturation_bound=f"{penalised['saturation_bound']:g}")
     if runs := _runs_so_far(data, CHOICE_SATURATION):
         made["saturation_by_seed"] = _beside(runs, now, "the cheaper schedule")
-    control = _runs_so_far(data, CHOICE_CONTROL)
-    _check_one_config(control, CHOICE_CONTROL.name)  # the appendix says its commits trained one config
-    made["control_commits"] = "; ".join(f"{_seeds_text(group)} at {commit}" for commit, group in _by_commit(control))
     made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
                 rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
     for row in course_rows(data):
