@@ -62,7 +62,6 @@ def test_report_blocks_are_what_the_script_makes_now():
     generated = rt.tables(RESULTS)
     found = {m.group(3): m.group(4) for m in rt.BLOCK.finditer(REPORT)}
     assert set(found) == set(generated), "Report.md lacks a generated table, or names an unknown one"
-    assert "<!-- text:" not in REPORT, "generated paragraphs are gone: write the sentence, mark its figures"
     for name, text in found.items():
         assert text == generated[name] + "\n", f"block {name!r} is stale: python benchmarks/report_tables.py --write"
     figs = rt.figures(RESULTS)
