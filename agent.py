@@ -34,9 +34,10 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from gymnasium.wrappers.utils import RunningMeanStd
+from torch.profiler import record_function
 from tqdm import tqdm  # the text bar: its record survives in a saved notebook
 
-from model import Actor, Critic
+from model import Actor, Critics
 
 SOLVED_SCORE = 30.0
 """The course's bar: a mean score of 30 ..."""
@@ -403,15 +404,10 @@ class Agent:
             of those near the hand: ``reacher_env.goal_relabeller(env)`` for
             this project's arm. Needed when that share is above 0; for another
             env, give its own or set ``relabel_share=0`` (the ``ddpg`` preset).
-        actor_class: Builds the actor and its target as
-            ``actor_class(state_size, action_size, seed, *config.actor_units)``:
-            :class:`model.Actor` or a subclass (a probe passes its own).
-        critic_class: Builds the critic(s) and target(s) the same way, from ``config.critic_units``.
     """
 
     def __init__(self, state_size: int, action_size: int, config: DDPGConfig | None = None,
-                 device: torch.device | str = "cpu", num_arms: int = 1, relabel: Relabel | None = None,
-                 actor_class: Callable[..., Actor] = Actor, critic_class: Callable[..., Critic] = Critic) -> None:
+                 device: torch.device | str = "cpu", num_arms: int = 1, relabel: Relabel | None = None) -> None:
         self.config = cfg = config or DDPGConfig()
         if cfg.relabel_share > 0 and relabel is None:
             raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: pass "
@@ -424,17 +420,20 @@ class Agent:
         self.num_arms = num_arms
         seed = cfg.seed
 
-        def build(cls: Callable[..., torch.nn.Module], net_seed: int, units: tuple[int, int]) -> torch.nn.Module:
-            return cls(state_size, action_size, net_seed, *units).to(self.device)
-
-        # A target starts as a copy of its network: the same class and seed.
-        self.actor, self.actor_target = (build(actor_class, seed, cfg.actor_units) for _ in range(2))
+        # A target starts as a copy of its network: the same class and seed. TD3's twin critics are one
+        # Critics module, the two Q functions computed together (model.Critics).
         critic_seeds = (seed + 1, seed + 4) if cfg.twin_critics else (seed + 1,)
-        self.critics = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
-        self.critic_targets = torch.nn.ModuleList([build(critic_class, s, cfg.critic_units) for s in critic_seeds])
+        self.actor, self.actor_target = (Actor(state_size, action_size, seed, *cfg.actor_units).to(self.device)
+                                         for _ in range(2))
+        self.critics, self.critic_targets = (Critics(state_size, action_size, critic_seeds, *cfg.critic_units)
+                                             .to(self.device) for _ in range(2))
         for target in (self.actor_target, self.critic_targets):
             target.requires_grad_(False)  # targets move only by the soft update
-        self.actor_optimizer = make_adam(list(self.actor.parameters()), lr=cfg.lr_actor)
+        self._actor_params = list(self.actor.parameters())
+        # Polyak averaging pairs every weight with its target's, in one foreach call.
+        self._polyak = (list(self.actor_target.parameters()) + list(self.critic_targets.parameters()),
+                        self._actor_params + list(self.critics.parameters()))
+        self.actor_optimizer = make_adam(self._actor_params, lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
         self.critic_optimizer = make_adam(list(self.critics.parameters()), lr=cfg.lr_critic,
                                           weight_decay=cfg.weight_decay)
@@ -495,11 +494,11 @@ class Agent:
         if self.t_step % cfg.learn_every == 0 and len(self.memory) >= max(cfg.batch_size, cfg.warmup):
             if cfg.normalize_obs:
                 self._sync_normaliser()
-            # The phase's batches are all drawn, and standardised, before its first update: no
-            # transition arrives and no statistic changes in between, so they are what draws
-            # before each update would be (and, without relabelling, exactly those draws).
-            phase = self.standardised(self.memory.sample_batches(cfg.learn_updates, cfg.batch_size, self.relabel,
-                                                                 cfg.relabel_share, cfg.relabel_achieved))
+            # The phase's batches are all drawn before its first update: no transition arrives and no
+            # statistic changes in between, so they are what draws before each update would be (and,
+            # without relabelling, exactly those draws).
+            phase = self.memory.sample_batches(cfg.learn_updates, cfg.batch_size, self.relabel,
+                                               cfg.relabel_share, cfg.relabel_achieved)
             for batch in zip(*phase, strict=True):  # (K, B, ·) -> K batches of (B, ·)
                 self.update(Batch(*batch))
 
@@ -511,16 +510,7 @@ class Agent:
             net.set_normaliser(mean, std)
 
     def _all_networks(self) -> list[torch.nn.Module]:
-        return [self.actor, self.actor_target, *self.critics, *self.critic_targets]
-
-    def standardised(self, batch: Batch) -> Batch:
-        """``batch`` with its states and next states standardised (see :meth:`model.Actor.normalise`).
-
-        All networks hold the same observation statistics (_sync_normaliser and
-        load set them together), so a batch is standardised once, not once per network.
-        """
-        return batch._replace(states=self.actor.normalise(batch.states),
-                              next_states=self.actor.normalise(batch.next_states))
+        return [self.actor, self.actor_target, self.critics, self.critic_targets]
 
     def update(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         """One gradient update of the critic(s), then (every ``policy_delay``-th) the actor and the targets.
@@ -529,80 +519,70 @@ class Agent:
         ``policy_delay`` 1) this is DDPG's update; TD3 is DDPG with the three on.
 
         Args:
-            batch: A :class:`Batch` of (B, ·) tensors whose states and next
-                states are standardised (:meth:`standardised` makes them so).
+            batch: A :class:`Batch` of (B, ·) tensors, as the buffer stores them.
 
         Returns:
             The critic's and the actor's loss, 0-dim tensors (not Python floats:
             fetching a float would wait for the device on every update). On an
             update that skips the actor (``policy_delay``), the actor's loss is NaN.
         """
-        z, actions, rewards, z_next, terminals = batch
+        states, actions, rewards, next_states, terminals = batch
         cfg = self.config
-        # Critic(s): regress Q(s, a) on the TD target, computed without gradient.
-        target = self.td_target(rewards, z_next, terminals)
-        critic_loss = sum(F.mse_loss(critic.from_standardised(z, actions), target) for critic in self.critics)
-        self.critic_optimizer.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        if cfg.critic_grad_clip > 0:  # the critics' gradients together, as one vector
-            torch.nn.utils.clip_grad_norm_(self.critics.parameters(), cfg.critic_grad_clip)
-        self.critic_optimizer.step()
+        # Every network holds the same observation statistics, so a batch is standardised once for all.
+        z, z_next = self.actor.normalise(states), self.actor.normalise(next_states)
+
+        # The TD target y = r + gamma (1 - d) min_i Q'_i(s', mu'(s')): no bootstrap after a terminal
+        # state; with twin critics the smaller estimate curbs overestimation (TD3). (The record_function
+        # labels name the update's parts for benchmarks/bench_learner.py's profile.)
+        with torch.no_grad(), record_function("target"):
+            a_next = self.actor_target.from_standardised(z_next)
+            if cfg.target_noise > 0:  # TD3's smoothing: a target action's neighbours should be worth as much
+                noise = torch.randn(a_next.shape, generator=self._target_gen, device=a_next.device)
+                noise = (noise * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
+                a_next = (a_next + noise).clamp(-1.0, 1.0)
+            q_next = self.critic_targets.from_standardised(z_next, a_next).amin(dim=0)  # (B, 1)
+            target = rewards + cfg.gamma * (1.0 - terminals) * q_next
+
+        # The critics: regress each Q_i(s, a) on y; their losses summed, their gradients clipped together.
+        with record_function("critics"):
+            q = self.critics.from_standardised(z, actions)  # (K, B, 1)
+            critic_loss = (q - target).pow(2).mean(dim=(1, 2)).sum()
+            self.critic_optimizer.zero_grad(set_to_none=True)
+            critic_loss.backward()
+            if cfg.critic_grad_clip > 0:
+                torch.nn.utils.clip_grad_norm_(self.critics.parameters(), cfg.critic_grad_clip)
+            self.critic_optimizer.step()
         self.updates += 1
         if self.updates % cfg.policy_delay:
             return critic_loss.detach(), torch.tensor(math.nan)
-        # Actor: follow the (first) critic's gradient, dQ/da * da/dtheta. The backward pass also fills
-        # the critics' gradients; their next step clears them before its own.
-        pre = self.actor.preactivation(z)
-        actor_loss = -self.critics[0].from_standardised(z, torch.tanh(pre)).mean()
-        if cfg.saturation_penalty > 0:
-            # Trap: where |a| nears 1 the tanh passes the critic's gradient almost not at all, so an actor
-            # driven to its bounds can stay there for good (appendix D's seed 103). The hinge pulls only
-            # pre-activations beyond the bound back, so it leaves the policy inside the bound alone.
-            excess = F.relu(pre.abs() - cfg.saturation_bound)
-            actor_loss = actor_loss + cfg.saturation_penalty * excess.pow(2).mean()
-        self.actor_optimizer.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.actor_optimizer.step()
-        self.soft_update(cfg.tau)
+
+        # The actor: ascend the first critic's Q(s, mu(s)). Only the actor's gradients are asked for, so
+        # the backward pass skips the critic's weight gradients (its next step would clear them anyway).
+        with record_function("actor"):
+            pre = self.actor.preactivation(z)
+            actor_loss = -self.critics.from_standardised(z, torch.tanh(pre), first=1).mean()
+            if cfg.saturation_penalty > 0:
+                # Trap: where |a| nears 1 the tanh passes the critic's gradient almost not at all, so an
+                # actor driven to its bounds can stay there for good. The hinge pulls only pre-activations
+                # beyond the bound back, so it leaves the policy inside the bound alone.
+                excess = F.relu(pre.abs() - cfg.saturation_bound)
+                actor_loss = actor_loss + cfg.saturation_penalty * excess.pow(2).mean()
+            self.actor_optimizer.zero_grad(set_to_none=True)
+            actor_loss.backward(inputs=self._actor_params)
+            self.actor_optimizer.step()
+
+        # Polyak averaging: target <- tau * local + (1 - tau) * target, every weight in one call.
+        with torch.no_grad(), record_function("polyak"):
+            torch._foreach_lerp_(*self._polyak, cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
-
-    @torch.no_grad()
-    def td_target(self, rewards: torch.Tensor, z_next: torch.Tensor, terminals: torch.Tensor) -> torch.Tensor:
-        """R + gamma * Q'(s', mu'(s')), with no bootstrap after a terminal state, and TD3's options.
-
-        Args:
-            rewards: (B, 1).
-            z_next: Next states, standardised (:meth:`standardised`), (B, S).
-            terminals: (B, 1), 1 where the episode really ended.
-
-        Returns:
-            The targets, (B, 1).
-        """
-        cfg = self.config
-        a_next = self.actor_target.from_standardised(z_next)
-        if cfg.target_noise > 0:  # smoothing: a target action's neighbours should be worth about as much
-            noise = torch.randn(a_next.shape, generator=self._target_gen, device=a_next.device)
-            noise = (noise * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
-            a_next = (a_next + noise).clamp(-1.0, 1.0)
-        q_next = self.critic_targets[0].from_standardised(z_next, a_next)
-        for target in self.critic_targets[1:]:  # TD3's twin: the smaller of two estimates curbs overestimation
-            q_next = torch.minimum(q_next, target.from_standardised(z_next, a_next))
-        return torch.addcmul(rewards, 1.0 - terminals, q_next, value=cfg.gamma)
-
-    @torch.no_grad()
-    def soft_update(self, tau: float) -> None:
-        """Target <- tau * local + (1 - tau) * target, for the actor and the critic(s), weight by weight."""
-        for local, target in ((self.actor, self.actor_target), (self.critics, self.critic_targets)):
-            for p, t in zip(local.parameters(), target.parameters(), strict=True):
-                t.lerp_(p, tau)
 
     # --- saving -------------------------------------------------------------------
     def save(self, actor_path: str | os.PathLike, critic_path: str | os.PathLike) -> None:
         """Write the actor's ``state_dict`` and every critic's, atomically (normalisers included).
 
-        The critic file holds the critics as one ``torch.nn.ModuleList``'s
-        ``state_dict`` (keys ``0.fcs1.weight``, ..., ``1.fcs1.weight``, ...: one
-        critic, or TD3's two), as SB3's ``ContinuousCritic`` holds its ``n_critics``.
+        The critic file holds each critic's own ``state_dict`` (keys
+        ``0.fcs1.weight``, ..., ``1.fcs1.weight``, ...: one critic, or TD3's
+        two; see :class:`model.Critics`), as SB3's ``ContinuousCritic`` holds its ``n_critics``.
         """
         atomic_torch_save(self.actor.state_dict(), actor_path)
         atomic_torch_save(self.critics.state_dict(), critic_path)
@@ -617,7 +597,7 @@ class Agent:
         load_weights(self.actor, actor_path)
         self.actor_target.load_state_dict(self.actor.state_dict())
         if critic_path is not None:
-            load_weights(self.critics, critic_path, f"{len(self.critics)} {type(self.critics[0]).__name__}(s)")
+            load_weights(self.critics, critic_path, f"{len(self.critics)} Critic(s)")
             self.critic_targets.load_state_dict(self.critics.state_dict())
         # step() standardises with the actor's statistics for all the networks.
         for net in self._all_networks():

@@ -15,9 +15,11 @@ each keeping its fastest of ``--repeats`` rounds:
   passes, and a Python loop over parameters for the soft update;
 - the floor: the default update's matrix products alone (forward and backward
   GEMMs of every network, on preallocated tensors), which no implementation of
-  the same maths avoids.
+  the same maths avoids;
+- a training episode of the default with 1 and with 2 torch threads (``--episodes``).
 
-Then it profiles phases of ours with ``torch.profiler`` and prints the top
+Then it profiles phases of ours with ``torch.profiler`` and prints the time of
+each part of the update (target, critics, actor, Polyak; the optimisers' steps) and the top
 ops by self time, with their calls and microseconds per update. Run it
 alone on a quiet machine: under load the per-op times mean nothing.
 
@@ -89,7 +91,7 @@ class TemplateLearner:
         self.cfg = cfg
         ref = A.Agent(S, ACT, cfg, "cpu")  # same networks and initial weights as ours
         self.actor, self.actor_target = ref.actor, ref.actor_target
-        self.critic, self.critic_target = ref.critics[0], ref.critic_targets[0]
+        self.critic, self.critic_target = ref.critics.as_critics()[0], ref.critic_targets.as_critics()[0]
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=cfg.lr_actor)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=cfg.lr_critic)
         self.memory: deque = deque(maxlen=cfg.buffer_size)
@@ -172,8 +174,17 @@ def gemm_floor(cfg: A.DDPGConfig, n: int) -> float:
     return (time.perf_counter() - t0) / n
 
 
-def profile_rows(agent: A.Agent, phases: int, top: int) -> list[dict]:
-    """The top ``top`` ops by self CPU time over ``phases`` learning phases: name, shapes, calls and us per update."""
+UPDATE_PARTS = ("target", "critics", "actor", "polyak")
+"""The parts of ``Agent.update`` that its ``record_function`` labels name, in order."""
+
+
+def profile_rows(agent: A.Agent, phases: int, top: int) -> tuple[list[dict], dict[str, float]]:
+    """Profile ``phases`` learning phases: the top ``top`` ops by self CPU time, and each update part's time.
+
+    Returns:
+        The ops (name, shapes, calls and us per update, share), and us per update of each of
+        :data:`UPDATE_PARTS` and of the two optimisers' steps (within the critics' and the actor's part).
+    """
     from torch.profiler import ProfilerActivity, profile
 
     run_phases(agent, 2)
@@ -182,9 +193,38 @@ def profile_rows(agent: A.Agent, phases: int, top: int) -> list[dict]:
     updates = phases * agent.config.learn_updates
     events = sorted(prof.key_averages(group_by_input_shape=True), key=lambda e: e.self_cpu_time_total, reverse=True)
     total = sum(e.self_cpu_time_total for e in events)
-    return [{"op": e.key, "shapes": str(e.input_shapes), "calls_per_update": round(e.count / updates, 2),
+    rows = [{"op": e.key, "shapes": str(e.input_shapes), "calls_per_update": round(e.count / updates, 2),
              "us_per_update": round(e.self_cpu_time_total / updates, 1),
              "share": round(e.self_cpu_time_total / total, 3)} for e in events[:top]]
+    totals = {e.key: e.cpu_time_total / updates for e in prof.key_averages()}
+    parts = {name: round(totals.get(name, 0.0), 1) for name in UPDATE_PARTS}
+    parts["optimiser steps"] = round(sum(v for k, v in totals.items() if k.startswith("Optimizer.step#")), 1)
+    return rows, parts
+
+
+def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]:
+    """Seconds a training episode of the default (one arm, seed 0) takes with each thread count, interleaved.
+
+    One agent per thread count, each first filled past its warm-up by one episode; then their episodes
+    alternate, so that every count sees the same machine load. Each count keeps its fastest episode.
+    """
+    import gymnasium as gym
+
+    runs = []
+    for n in threads:
+        env = gym.make(reacher_env.ENV_ID)
+        learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=reacher_env.goal_relabeller(env))
+        torch.set_num_threads(n)
+        A.rollout(env, learner.act, seed=0, on_step=learner.step)  # 1000 transitions: the warm-up
+        runs.append((n, env, learner))
+    best = dict.fromkeys(threads, float("inf"))
+    for _ in range(episodes):
+        for n, env, learner in runs:
+            torch.set_num_threads(n)
+            t0 = time.perf_counter()
+            A.rollout(env, learner.act, on_step=learner.step)
+            best[n] = min(best[n], time.perf_counter() - t0)
+    return best
 
 
 def main() -> None:
@@ -195,6 +235,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--top", type=int, default=12, help="profile rows to print")
+    parser.add_argument("--episodes", type=int, default=2,
+                        help="training episodes timed with 1 and with 2 threads (0: skip)")
     parser.add_argument("--results", default=os.path.join(os.path.dirname(os.path.dirname(
         os.path.abspath(__file__))), "results.json"))
     args = parser.parse_args()
@@ -245,14 +287,23 @@ def main() -> None:
     row("ms an update, ddpg config (baseline: the course template's style)", ms["ours, ddpg"],
         ms["course template, ddpg"])
     row("ms an update, default config (baseline: its matrix products alone, a floor)", ms["ours, default"], floor)
-    top = profile_rows(variants["ours, default"], max(5, args.phases // 2), args.top)
+    top, parts = profile_rows(variants["ours, default"], max(5, args.phases // 2), args.top)
+    print("the default's update, by part (torch.profiler, us an update, the profiler's own cost included):")
+    print("  " + ", ".join(f"{k} {v:.0f}" for k, v in parts.items()))
     print("profile of the default's learning phases (torch.profiler, self CPU time; the profiler adds its own):")
     print(f"  {'op':28s} {'calls/update':>12s} {'us/update':>10s} {'share':>6s}  input shapes")
     for r in top:
         print(f"  {r['op']:28s} {r['calls_per_update']:12.2f} {r['us_per_update']:10.1f} {r['share']:6.1%}  "
               f"{r['shapes'][:70]}")
+    episode = {}
+    if args.episodes > 0:
+        episode = episode_seconds((1, 2), args.episodes)
+        print(f"a training episode of the default (one arm), fastest of {args.episodes}: "
+              + ", ".join(f"{n} thread(s) {s:.2f} s" for n, s in episode.items()))
+        torch.set_num_threads(args.threads)
     results.save_result(args.results, f"speed/learner_phases_{args.threads}thread", {
         "rows": rows, "ms_per_update": {k: round(v, 3) for k, v in ms.items()}, "floor_ms": round(floor, 3),
+        "update_parts_us": parts, "episode_seconds": {str(n): round(s, 2) for n, s in episode.items()},
         "profile": top, "baseline": args.baseline and results.git_commit(args.baseline),
         "phases": args.phases, "repeats": args.repeats, "threads": args.threads, **results.provenance()})
 

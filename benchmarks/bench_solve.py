@@ -14,14 +14,12 @@ from __future__ import annotations
 
 import argparse
 import ast
-import functools
 import os
 import signal
 import sys
 
 import gymnasium as gym
 import torch
-from torch import nn
 
 import agent as A
 import model
@@ -31,55 +29,6 @@ import results
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 10_000
 """Reset seed of the first greedy evaluation episode (the notebook's)."""
-
-
-class InputActionCritic(model.Critic):
-    """A probe, not the project's critic: the action joins the state at the input, as in SB3's critic.
-
-    Same sizes and initialisation as :class:`model.Critic`; only where the action enters differs.
-    """
-
-    def __init__(self, state_size: int, action_size: int, seed: int,
-                 fcs1_units: int = 256, fc2_units: int = 128, final_init: float = model.FINAL_INIT) -> None:
-        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units, final_init)
-        self.fcs1 = model._linear(state_size + action_size, fcs1_units)
-        self.fc2 = model._linear(fcs1_units, fc2_units)
-        model.init_layers([self.fcs1, self.fc2], self.fc3, seed, final_init)
-
-    def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        x = torch.relu(self.fcs1(torch.cat((z, action), dim=-1)))
-        return self.fc3(torch.relu(self.fc2(x)))
-
-
-class LayerNormActor(model.Actor):
-    """A probe, not the project's actor: LayerNorm after each hidden Linear, before its ReLU.
-
-    Same sizes and initialisation as :class:`model.Actor`; each norm starts as the identity map.
-    """
-
-    def __init__(self, state_size: int, action_size: int, seed: int,
-                 fc1_units: int = 256, fc2_units: int = 128, **kwargs: float) -> None:
-        super().__init__(state_size, action_size, seed, fc1_units, fc2_units, **kwargs)
-        self.ln1, self.ln2 = nn.LayerNorm(fc1_units), nn.LayerNorm(fc2_units)
-
-    def from_standardised(self, z: torch.Tensor) -> torch.Tensor:
-        x = torch.relu(self.ln1(self.fc1(z)))
-        x = torch.relu(self.ln2(self.fc2(x)))
-        return torch.tanh(self.fc3(x))
-
-
-class LayerNormCritic(model.Critic):
-    """A probe, not the project's critic: LayerNorm after each hidden Linear, before its ReLU."""
-
-    def __init__(self, state_size: int, action_size: int, seed: int,
-                 fcs1_units: int = 256, fc2_units: int = 128, **kwargs: float) -> None:
-        super().__init__(state_size, action_size, seed, fcs1_units, fc2_units, **kwargs)
-        self.ln1, self.ln2 = nn.LayerNorm(fcs1_units), nn.LayerNorm(fc2_units)
-
-    def from_standardised(self, z: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        xs = torch.relu(self.ln1(self.fcs1(z)))
-        x = torch.relu(self.ln2(self.fc2(torch.cat((xs, action), dim=-1))))
-        return self.fc3(x)
 
 
 def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
@@ -103,12 +52,6 @@ def main() -> None:
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
     parser.add_argument("--checkpoint-dir", default=None,
                         help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
-    parser.add_argument("--critic", choices=["paper", "action-at-input"], default="paper",
-                        help="probe: where the action enters the critic (paper: at the second layer)")
-    parser.add_argument("--final-init", type=float, default=None,
-                        help=f"probe: half-width of the last layers' uniform init (the paper's: {model.FINAL_INIT})")
-    parser.add_argument("--layer-norm", action="store_true",
-                        help="probe: LayerNorm after every hidden layer of both networks")
     parser.add_argument("--achieved-at", choices=reacher_env.ACHIEVED_AT, default="circle",
                         help="probe: where relabelled goals near the hand go (reacher_env.relabel_goals)")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
@@ -117,17 +60,6 @@ def main() -> None:
     parser.add_argument("--set", nargs="*", default=[], metavar="FIELD=VALUE",
                         help="override config fields, e.g. --set n_step=1 ou_sigma=0.2")
     args = parser.parse_args()
-    actor_class, critic_class = model.Actor, model.Critic
-    if args.critic == "action-at-input":
-        critic_class = InputActionCritic
-    if args.layer_norm:
-        if args.critic != "paper":
-            parser.error("--layer-norm is a probe of the paper's critic; leave --critic out")
-        actor_class, critic_class = LayerNormActor, LayerNormCritic
-    final_init = model.FINAL_INIT if args.final_init is None else args.final_init
-    if args.final_init is not None:
-        actor_class = functools.partial(actor_class, final_init=final_init)
-        critic_class = functools.partial(critic_class, final_init=final_init)
     overrides = {}
     for item in args.set:
         name, value = item.split("=", 1)
@@ -141,8 +73,7 @@ def main() -> None:
         env = make_env(args.arms, args.dynamics)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
         relabel = reacher_env.goal_relabeller(env, args.achieved_at)
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel,
-                        actor_class=actor_class, critic_class=critic_class)
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel)
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
@@ -153,8 +84,8 @@ def main() -> None:
             result, cfg, seed=seed, arms=args.arms, budget=args.episodes, dynamics=args.dynamics,
             command=" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
             evaluation=evaluation, eval_weights="final", eval_seed=EVAL_SEED,
-            preset=args.preset, overrides=overrides, critic=args.critic, layer_norm=args.layer_norm,
-            final_init=final_init, achieved_at=args.achieved_at)
+            preset=args.preset, overrides=overrides, critic="paper", layer_norm=False,
+            final_init=model.FINAL_INIT, achieved_at=args.achieved_at)
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "

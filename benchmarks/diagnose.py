@@ -30,7 +30,6 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from bench_solve import EVAL_SEED, make_env
 
 import agent as A
@@ -144,19 +143,20 @@ class Probe:
                 return dict.fromkeys(names, float("nan"))
             self.fixed = self._draw_fixed()
         # The agent's current statistics standardise the fixed raw rows, as its own batches are.
-        z, actions, rewards, z_next, terminals = agent.standardised(self.fixed)
-        critics = list(agent.critics)
+        states, actions, rewards, next_states, terminals = self.fixed
+        z, z_next = agent.actor.normalise(states), agent.actor.normalise(next_states)
+        critics = agent.critics
         with torch.no_grad():
             own = agent.actor.from_standardised(z)
-            stored = [c.from_standardised(z, actions).mean().item() for c in critics]
-            policy = [c.from_standardised(z, own).mean().item() for c in critics]
+            stored = critics.from_standardised(z, actions).mean(dim=(1, 2)).tolist()
+            policy = critics.from_standardised(z, own).mean(dim=(1, 2)).tolist()
             # The TD target without TD3's target smoothing: the probe must not draw from the agent's generator.
             a_next = agent.actor_target.from_standardised(z_next)
-            q_next = torch.stack([t.from_standardised(z_next, a_next) for t in agent.critic_targets]).amin(0)
+            q_next = agent.critic_targets.from_standardised(z_next, a_next).amin(0)
             target = rewards + agent.config.gamma * (1.0 - terminals) * q_next
-        critic_loss = sum(F.mse_loss(c.from_standardised(z, actions), target) for c in critics)
+        critic_loss = (critics.from_standardised(z, actions) - target).pow(2).mean(dim=(1, 2)).sum()
         grad_critic = _norm(torch.autograd.grad(critic_loss, list(agent.critics.parameters())))
-        actor_loss = -critics[0].from_standardised(z, agent.actor.from_standardised(z)).mean()
+        actor_loss = -critics.from_standardised(z, agent.actor.from_standardised(z), first=1).mean()
         grad_actor = _norm(torch.autograd.grad(actor_loss, list(agent.actor.parameters())))
         second = stored[1] if len(stored) > 1 else float("nan")
         second_policy = policy[1] if len(policy) > 1 else float("nan")

@@ -239,10 +239,12 @@ def template_agent(variant: str, seed: int) -> A.Agent:
         raise ValueError(f"unknown variant {variant!r}; expected one of {sorted([*VARIANTS, *COURSE_RECIPES])}")
     agent = A.Agent(33, 4, cfg, "cpu", num_arms=arms)
     # The template seeded each network and its target alike, so each pair starts equal.
-    pairs = (((agent.actor, agent.actor_target), seed), ((agent.critics[0], agent.critic_targets[0]), seed + 1))
-    for nets, net_seed in pairs:
-        for net in nets:
-            template_init(net, net_seed)
+    for net in (agent.actor, agent.actor_target):
+        template_init(net, seed)
+    for critics in (agent.critics, agent.critic_targets):  # one critic: the template's has no twin
+        critic = critics.as_critics()[0]
+        template_init(critic, seed + 1)
+        critics.load_critic(0, critic)
     if recipe is None or recipe.template_noise:
         noise = UniformOUNoise((4,), seed + 3, cfg.ou_mu, cfg.ou_theta, cfg.ou_sigma)
         agent.noise = noise if arms == 1 else OneDrawForAllArms(noise, arms)

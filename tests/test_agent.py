@@ -238,24 +238,23 @@ def test_learn_lowers_critic_loss_on_fixed_batch():
     agent = A.Agent(33, 4, DDPG(lr_critic=1e-3, seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
     batch = agent.memory.sample(128)
-    first, _ = agent.update(agent.standardised(batch))
+    first, _ = agent.update(batch)
     for _ in range(50):
-        last, _ = agent.update(agent.standardised(batch))
+        last, _ = agent.update(batch)
     assert float(last) < float(first)
 
 
 class PlainTD3:
     """DDPG/TD3's update written plainly, as a reference: separate modules, stock Adam, raw observations.
 
-    Its networks start as copies of ``agent``'s; it shares neither the agent's
-    fused Adam nor its batches standardised once a phase.
+    Its networks start as copies of ``agent``'s (its critics as separate :class:`model.Critic` modules); it
+    shares neither the agent's stacked critics, its fused Adam nor its foreach Polyak averaging.
     """
 
     def __init__(self, agent: A.Agent) -> None:
         self.cfg = agent.config
         self.actor, self.actor_target = copy.deepcopy(agent.actor), copy.deepcopy(agent.actor_target)
-        self.critics = [copy.deepcopy(c) for c in agent.critics]
-        self.critic_targets = [copy.deepcopy(c) for c in agent.critic_targets]
+        self.critics, self.critic_targets = agent.critics.as_critics(), agent.critic_targets.as_critics()
         self.critic_params = [p for c in self.critics for p in c.parameters()]
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.lr_actor)
         self.critic_opt = torch.optim.Adam(self.critic_params, lr=self.cfg.lr_critic,
@@ -293,18 +292,23 @@ class PlainTD3:
 @pytest.mark.parametrize("fields", [dict(), dict(twin_critics=False, relabel_share=0.0, policy_delay=2),
                                     dict(saturation_penalty=0.5, saturation_bound=0.01)])  # a bound that bites
 def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
-    """Agent.update (fused Adam, batches standardised once) computes what a plain TD3/DDPG update does."""
+    """Agent.update (stacked critics, fused Adam, foreach Polyak) computes what a plain TD3/DDPG update does."""
     cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05, **fields)  # a clip that bites
     agent = A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)
     agent.obs_stats.update(np.random.default_rng(1).normal(2.0, 3.0, (500, 33)))
     agent._sync_normaliser()
     ref = PlainTD3(agent)
     fill(agent.memory, 1000, np.random.default_rng(0))
-    networks = lambda who: [who.actor, who.actor_target, *who.critics, *who.critic_targets]  # noqa: E731
+    def networks(who: A.Agent | PlainTD3) -> list[torch.nn.Module]:
+        critics = [who.critics, who.critic_targets]
+        if isinstance(who, A.Agent):
+            critics = [c.as_critics() for c in critics]
+        return [who.actor, who.actor_target, *critics[0], *critics[1]]
+
     moved = 0.0
     for n in range(1, 51):
         batch = agent.memory.sample(128)
-        agent.update(agent.standardised(batch))
+        agent.update(batch)
         ref.learn(batch)
         if n in (1, 50):
             for ours, theirs in zip(networks(agent), networks(ref), strict=True):
@@ -327,11 +331,11 @@ def test_saturation_penalty_brings_an_actor_at_its_bounds_back_inside_them():
         with torch.no_grad():
             agent.actor.fc3.bias.fill_(6.0)  # every action at about +1
         fill(agent.memory, 500, np.random.default_rng(0))
-        batch = agent.standardised(agent.memory.sample(256))
+        batch = agent.memory.sample(256)
         for _ in range(300):
             agent.update(batch)
         with torch.no_grad():
-            ends[penalty] = agent.actor.preactivation(batch.states).abs()
+            ends[penalty] = agent.actor.preactivation(agent.actor.normalise(batch.states)).abs()
     assert ends[0.0].median() > 4.0  # unpenalised, it stays far out on the flat end
     assert ends[1.0].max() < cfg.saturation_bound + 0.25
     for field in ("saturation_penalty", "saturation_bound"):
@@ -339,79 +343,98 @@ def test_saturation_penalty_brings_an_actor_at_its_bounds_back_inside_them():
             A.DDPGConfig(**{field: -1.0})
 
 
+def constant_q(critics, values) -> None:
+    """Make critic i of ``critics`` (a model.Critics) output ``values[i]`` everywhere."""
+    for i, (q, net) in enumerate(zip(values, critics.as_critics(), strict=True)):
+        with torch.no_grad():
+            net.fc3.weight.zero_()
+            net.fc3.bias.fill_(q)
+        critics.load_critic(i, net)
+
+
+def batch_of(n: int, state_size: int, action_size: int, rewards: float = 0.0) -> A.Batch:
+    """A Batch of n non-terminal transitions at the zero state, with zero actions and ``rewards``."""
+    return A.Batch(torch.zeros(n, state_size), torch.zeros(n, action_size), torch.full((n, 1), rewards),
+                   torch.zeros(n, state_size), torch.zeros(n, 1))
+
+
 def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
     cfg = DDPG(seed=0, gamma=0.5, twin_critics=True, policy_delay=2, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(33, 4, cfg)
-    with torch.no_grad():
-        for net, q in ((agent.critic_targets[0], 10.0), (agent.critic_targets[1], 4.0)):
-            net.fc3.weight.zero_()
-            net.fc3.bias.fill_(q)
-    target = agent.td_target(torch.ones(2, 1), torch.zeros(2, 33), torch.zeros(2, 1))
-    assert torch.allclose(target, torch.full((2, 1), 1.0 + 0.5 * 4.0))  # the smaller of 10 and 4
+    constant_q(agent.critic_targets, (10.0, 4.0))
+    constant_q(agent.critics, (0.0, 0.0))
+    # Both critics say 0, so the summed loss is 2 y^2, with y = r + gamma * the smaller of 10 and 4.
+    critic_loss, _ = agent.update(batch_of(2, 33, 4, rewards=1.0))
+    assert critic_loss.item() == pytest.approx(2 * (1.0 + 0.5 * 4.0) ** 2)
     # Policy delay: the first update changes the critics only, the second the actor and all targets.
+    agent = A.Agent(33, 4, cfg)
     fill(agent.memory, 200, np.random.default_rng(0))
     batch = agent.memory.sample(32)
-    actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic_targets[1].state_dict())
-    critic2_0 = copy.deepcopy(agent.critics[1].state_dict())
-    _, actor_loss = agent.update(agent.standardised(batch))
+    actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic_targets.state_dict())
+    critic2_0 = copy.deepcopy(agent.critics.state_dict())
+    _, actor_loss = agent.update(batch)
     assert torch.isnan(actor_loss)
     assert all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
-    assert all(torch.equal(v, agent.critic_targets[1].state_dict()[k]) for k, v in target0.items())
-    assert not all(torch.equal(v, agent.critics[1].state_dict()[k]) for k, v in critic2_0.items())
-    _, actor_loss = agent.update(agent.standardised(batch))
+    assert all(torch.equal(v, agent.critic_targets.state_dict()[k]) for k, v in target0.items())
+    assert not all(torch.equal(v, agent.critics.state_dict()[k]) for k, v in critic2_0.items())
+    _, actor_loss = agent.update(batch)
     assert not torch.isnan(actor_loss)
     assert not all(torch.equal(v, agent.actor.state_dict()[k]) for k, v in actor0.items())
-    assert not all(torch.equal(v, agent.critic_targets[1].state_dict()[k]) for k, v in target0.items())
+    assert not all(torch.equal(v, agent.critic_targets.state_dict()[k]) for k, v in target0.items())
 
 
 def test_target_smoothing_noise_is_clipped_and_seeded():
     cfg = DDPG(seed=0, target_noise=10.0, target_noise_clip=0.3, actor_units=(8, 8), critic_units=(8, 8))
     agent = A.Agent(3, 1, cfg)
     seen = []
-    head = agent.critic_targets[0].from_standardised
-    agent.critic_targets[0].from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
-    z = torch.zeros(1000, 3)
-    agent.td_target(torch.zeros(len(z), 1), z, torch.zeros(len(z), 1))
-    clean = agent.actor_target.from_standardised(z)
+
+    def spy(who: A.Agent) -> None:  # records the actions the target critics are asked about
+        head = who.critic_targets.from_standardised
+        who.critic_targets.from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
+
+    spy(agent)
+    batch = batch_of(1000, 3, 1)
+    clean = agent.actor_target.from_standardised(batch.next_states).detach()
+    agent.update(batch)
     offsets = seen[0] - clean
     # std 10 and a clip at 0.3: nearly every draw is clipped
     assert offsets.abs().max() <= 0.3 + 1e-6 and (offsets.abs() > 0.29).float().mean() > 0.9
     again = A.Agent(3, 1, cfg)
-    again.critic_targets[0].from_standardised = lambda z, a: (seen.append(a.clone()), head(z, a))[1]
-    again.td_target(torch.zeros(len(z), 1), z, torch.zeros(len(z), 1))
+    spy(again)
+    again.update(batch)
     assert torch.equal(seen[0], seen[1])  # the same seed draws the same noise
 
 
 
-def test_soft_update_tau_one_copies_tau_zero_keeps():
-    agent = A.Agent(33, 4, DDPG(seed=0))
-    with torch.no_grad():
-        for p in agent.actor.parameters():
-            p.add_(1.0)
-    before = [p.clone() for p in agent.actor_target.parameters()]
-    agent.soft_update(0.0)
-    assert all(torch.equal(b, p) for b, p in zip(before, agent.actor_target.parameters(), strict=True))
-    agent.soft_update(1.0)
-    assert all(torch.equal(t, p) for t, p in zip(agent.actor_target.parameters(),
-                                                 agent.actor.parameters(), strict=True))
-    # The critic's target moves too: tau 0.5 lands halfway between it and the critic.
-    with torch.no_grad():
-        agent.critics[0].fc3.weight.add_(2.0)
-    target_before = agent.critic_targets[0].fc3.weight.clone()
-    agent.soft_update(0.5)
-    assert torch.allclose(agent.critic_targets[0].fc3.weight, (target_before + agent.critics[0].fc3.weight) / 2)
-    assert not torch.equal(agent.critic_targets[0].fc3.weight, target_before)
+@pytest.mark.parametrize("twin", [False, True])
+def test_polyak_averaging_tau_one_copies_tau_zero_keeps_tau_half_halves(twin):
+    """After an update each target is lerp(target, network, tau): the networks as that update left them."""
+    batch = batch_of(8, 33, 4, rewards=1.0)
+    for tau in (0.0, 0.5, 1.0):
+        agent = A.Agent(33, 4, DDPG(seed=0, tau=tau, twin_critics=twin))
+        with torch.no_grad():
+            for p in agent.actor.parameters():
+                p.add_(1.0)  # the actor and its target apart before the update
+        before = [copy.deepcopy(net.state_dict()) for net in (agent.actor_target, agent.critic_targets)]
+        agent.update(batch)
+        for net, target, old in zip((agent.actor, agent.critics), (agent.actor_target, agent.critic_targets),
+                                    before, strict=True):
+            now, moved = net.state_dict(), target.state_dict()
+            for k in now:
+                torch.testing.assert_close(moved[k], old[k] + tau * (now[k] - old[k]))
+            if tau == 0.0:
+                assert all(torch.equal(moved[k], old[k]) for k in now)
 
 
 def test_terminal_cuts_bootstrap_truncation_does_not():
     agent = A.Agent(3, 1, DDPG(seed=0, gamma=0.9, actor_units=(8, 8), critic_units=(8, 8)))
-    with torch.no_grad():
-        agent.critic_targets[0].fc3.weight.zero_()
-        agent.critic_targets[0].fc3.bias.fill_(10.0)  # Q' = 10 everywhere
+    constant_q(agent.critic_targets, (10.0,))  # Q' = 10 everywhere
+    constant_q(agent.critics, (0.0,))
     s = torch.zeros(2, 3)
-    target = agent.td_target(torch.ones(2, 1), s, torch.tensor([[1.0], [0.0]]))
-    assert target[0, 0] == pytest.approx(1.0)  # terminal: r only
-    assert target[1, 0] == pytest.approx(1.0 + 0.9 * 10.0)  # not terminal (e.g. truncated)
+    # The critic says 0, so its loss is the mean of y^2 over the batch: y = 1 where terminal (r only),
+    # 1 + 0.9 * 10 where not (e.g. truncated).
+    critic_loss, _ = agent.update(A.Batch(s, torch.zeros(2, 1), torch.ones(2, 1), s, torch.tensor([[1.0], [0.0]])))
+    assert critic_loss.item() == pytest.approx((1.0 ** 2 + (1.0 + 0.9 * 10.0) ** 2) / 2)
     # train() stores `terminated`, not `truncated`: the time limit never marks a terminal.
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=20)
     agent = A.Agent(33, 4, tiny_config())
@@ -433,7 +456,7 @@ def test_act_shapes_noise_and_range():
 # --- saving and loading -----------------------------------------------------------
 def assert_same_networks(a: A.Agent, b: A.Agent) -> None:
     """Every network of ``a`` (actor, critics, their targets) equals ``b``'s, tensor for tensor."""
-    nets = lambda agent: [agent.actor, agent.actor_target, *agent.critics, *agent.critic_targets]  # noqa: E731
+    nets = lambda agent: [agent.actor, agent.actor_target, agent.critics, agent.critic_targets]  # noqa: E731
     assert len(nets(a)) == len(nets(b))
     for x, y in zip(nets(a), nets(b), strict=True):
         sx, sy = x.state_dict(), y.state_dict()
@@ -449,17 +472,18 @@ def test_save_then_load_restores_every_learning_network(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.update(agent.standardised(agent.memory.sample(64)))
-    agent.soft_update(1.0)  # the targets equal their networks, as load() leaves them
+        agent.update(agent.memory.sample(64))
+    for net, target in ((agent.actor, agent.actor_target), (agent.critics, agent.critic_targets)):
+        target.load_state_dict(net.state_dict())  # the targets equal their networks, as load() leaves them
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
     fresh = A.Agent(33, 4, A.DDPGConfig(seed=1, relabel_share=0.0))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
     assert_same_networks(fresh, agent)
-    # The loaded weights are the ones update() steps (loading kept them in the optimisers' flat vectors).
-    before = copy.deepcopy(fresh.critics[1].state_dict())
+    # The loaded weights are the ones update() steps (loading copied them into the optimised tensors).
+    before = copy.deepcopy(fresh.critics.state_dict())
     fill(fresh.memory, 200, np.random.default_rng(2))
-    fresh.update(fresh.standardised(fresh.memory.sample(64)))
-    assert not torch.equal(before["fc2.weight"], fresh.critics[1].fc2.weight)
+    fresh.update(fresh.memory.sample(64))
+    assert not torch.equal(before["1.fc2.weight"], fresh.critics.state_dict()["1.fc2.weight"])
     one = A.Agent(33, 4, A.DDPGConfig(seed=0, relabel_share=0.0, twin_critics=False))
     with pytest.raises(ValueError, match=r"(?s)c.pth.*does not fit 1 Critic\(s\).*Unexpected key"):
         one.load(tmp_path / "a.pth", tmp_path / "c.pth")
@@ -471,18 +495,18 @@ def test_save_load_same_actions(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.update(agent.standardised(agent.memory.sample(64)))
+        agent.update(agent.memory.sample(64))
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
     fresh = A.Agent(33, 4, DDPG(seed=1))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
     s = np.random.default_rng(2).normal(size=(10, 33)).astype(np.float32)
     assert np.array_equal(fresh.act(s, add_noise=False), agent.act(s, add_noise=False))
-    assert torch.equal(fresh.critics[0].obs_mean, agent.critics[0].obs_mean)
+    assert torch.equal(fresh.critics.obs_mean, agent.critics.obs_mean)
     assert not list(tmp_path.glob("*.tmp"))  # written to a temporary file, then renamed
     # step() standardises every batch with the actor's statistics: load keeps all four networks on them.
     actor_only = A.Agent(33, 4, DDPG(seed=1))
     actor_only.load(tmp_path / "a.pth")
-    for net in (actor_only.actor_target, actor_only.critics[0], actor_only.critic_targets[0]):
+    for net in (actor_only.actor_target, actor_only.critics, actor_only.critic_targets):
         assert torch.equal(net.obs_mean, agent.actor.obs_mean) and torch.equal(net.obs_std, agent.actor.obs_std)
 
 
@@ -494,7 +518,7 @@ def test_bad_checkpoints_raise_clear_errors(tmp_path):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="junk.pth.*not a PyTorch checkpoint"):
         agent.load(junk)
-    torch.save(agent.critics[0].state_dict(), tmp_path / "critic.pth")
+    torch.save(agent.critics.as_critics()[0].state_dict(), tmp_path / "critic.pth")
     with pytest.raises(ValueError, match="(?s)critic.pth.*does not fit Actor.*Missing key"):
         agent.load(tmp_path / "critic.pth")
     torch.save(Actor(33, 4, 0, fc1_units=64).state_dict(), tmp_path / "small.pth")
@@ -762,7 +786,7 @@ def test_step_gives_every_network_the_observations_running_statistics():
         seen.append(s2)
     seen = np.array(seen)
     std = np.maximum(seen.std(axis=0), A.OBS_STD_FLOOR)
-    for net in (agent.actor, agent.actor_target, *agent.critics, *agent.critic_targets):
+    for net in (agent.actor, agent.actor_target, agent.critics, agent.critic_targets):
         np.testing.assert_allclose(net.obs_mean.numpy(), seen.mean(axis=0), rtol=1e-5, atol=1e-5)
         np.testing.assert_allclose(net.obs_std.numpy(), std, rtol=1e-5, atol=1e-6)
     assert agent.updates == 80 - 64 + 1 and agent.actor.obs_std[5].item() == pytest.approx(A.OBS_STD_FLOOR)

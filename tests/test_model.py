@@ -85,3 +85,52 @@ def test_bad_shapes_raise():
         actor(torch.randn(5, 32))
     with pytest.raises(ValueError, match=r"\(5, 4\)"):
         critic(torch.randn(5, 33), torch.randn(5, 3))
+
+
+def test_critics_compute_each_members_q_and_save_each_members_weights():
+    """Critics(seeds) is Critic(seed) for each seed, computed together; its checkpoint is theirs, key for key."""
+    critics, members = model.Critics(33, 4, (1, 4)), [Critic(33, 4, 1), Critic(33, 4, 4)]
+    mean, std = torch.randn(33), torch.rand(33) + 0.5
+    for net in (critics, *members):
+        net.set_normaliser(mean, std)
+    s, a = 3 * torch.randn(16, 33), torch.rand(16, 4) * 2 - 1
+    q = critics(s, a)
+    assert q.shape == (2, 16, 1)
+    for i, member in enumerate(members):
+        torch.testing.assert_close(q[i], member(s, a))
+        torch.testing.assert_close(critics.from_standardised(critics.normalise(s), a, first=1)[0], members[0](s, a))
+    saved, theirs = critics.state_dict(), torch.nn.ModuleList(members).state_dict()
+    assert saved.keys() == theirs.keys() and all(torch.equal(saved[k], theirs[k]) for k in theirs)
+    fresh = model.Critics(33, 4, (7, 8))
+    fresh.load_state_dict(saved)
+    torch.testing.assert_close(fresh(s, a), q, rtol=0, atol=0)
+    copies = fresh.as_critics()
+    assert torch.equal(copies[1].fc2.weight, members[1].fc2.weight)
+    with torch.no_grad():
+        copies[1].fc3.bias.fill_(5.0)
+    fresh.load_critic(1, copies[1])
+    assert torch.equal(fresh.b3[1], torch.full((1, 1), 5.0)) and torch.equal(fresh.b3[0], critics.b3[0])
+
+
+def test_critics_refuse_a_checkpoint_of_another_count_or_size_and_are_not_iterable():
+    twin = model.Critics(33, 4, (0, 1)).state_dict()
+    with pytest.raises(RuntimeError, match=r"expected the state_dicts of 1 critic\(s\), under keys 0\.\*"):
+        model.Critics(33, 4, (0,)).load_state_dict(twin)
+    with pytest.raises(RuntimeError, match=r"(?s)critic 0: .*size mismatch for fcs1.weight"):
+        model.Critics(33, 4, (0, 1), fcs1_units=64).load_state_dict(twin)
+    with pytest.raises(TypeError, match="not iterable"):
+        list(model.Critics(33, 4, (0,)))
+    with pytest.raises(ValueError, match=r"actions must have shape \(16, 4\)"):
+        model.Critics(33, 4, (0,))(torch.zeros(16, 33), torch.zeros(16, 3))
+
+
+def test_the_committed_critic_checkpoint_loads_into_twin_critics():
+    """checkpoint_critic.pth was saved by TD3's two critics before they were stacked: its format still loads."""
+    import os
+
+    path = os.path.join(os.path.dirname(os.path.dirname(__file__)), "checkpoint_critic.pth")
+    state = torch.load(path, weights_only=True)
+    critics = model.Critics(33, 4, (0, 0))
+    critics.load_state_dict(state)
+    saved = critics.state_dict()
+    assert saved.keys() == state.keys() and all(torch.equal(saved[k], state[k]) for k in state)

@@ -275,7 +275,7 @@ def test_the_report_reproduction_puts_the_templates_quirks_back():
     fc2 = agent.actor.fc2  # 256 -> 128: the template's bound is 1/sqrt(128), not 1/sqrt(256)
     assert fc2.weight.abs().max() > 1 / np.sqrt(256) and fc2.weight.abs().max() <= 1 / np.sqrt(128)
     assert torch.equal(agent.actor.fc1.weight, agent.actor_target.fc1.weight)
-    assert torch.equal(agent.critics[0].fc2.weight, agent.critic_targets[0].fc2.weight)
+    assert torch.equal(agent.critics.w2s, agent.critic_targets.w2s)
     env = rr.TimeLimitIsTerminal(gym.make(reacher_env.ENV_ID, max_episode_steps=3))
     env.reset(seed=0)
     ends = [env.step(np.zeros(4, np.float32))[2:4] for _ in range(3)]
