@@ -19,6 +19,7 @@ Plots, videos and the results file are in ``results.py``.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import math
@@ -444,6 +445,8 @@ class Agent:
         # Gymnasium's running statistics (Chan et al.'s parallel algorithm), counted from zero: its
         # default prior of 1e-4 observations at mean 0 would shift the first statistics a little.
         self.obs_stats = RunningMeanStd(epsilon=0.0, shape=(state_size,))
+        self.label_parts = False
+        """Label the update's parts for torch.profiler (``record_function``); off, they cost nothing."""
         self.t_step = 0  # env steps seen by step()
         self.episodes = 0  # episodes started with reset()
         self.updates = 0  # gradient updates done
@@ -512,6 +515,9 @@ class Agent:
     def _all_networks(self) -> list[torch.nn.Module]:
         return [self.actor, self.actor_target, self.critics, self.critic_targets]
 
+    def _part(self, name: str) -> contextlib.AbstractContextManager:
+        return record_function(name) if self.label_parts else contextlib.nullcontext()
+
     def update(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor]:
         """One gradient update of the critic(s), then (every ``policy_delay``-th) the actor and the targets.
 
@@ -532,9 +538,9 @@ class Agent:
         z, z_next = self.actor.normalise(states), self.actor.normalise(next_states)
 
         # The TD target y = r + gamma (1 - d) min_i Q'_i(s', mu'(s')): no bootstrap after a terminal
-        # state; with twin critics the smaller estimate curbs overestimation (TD3). (The record_function
-        # labels name the update's parts for benchmarks/bench_learner.py's profile.)
-        with torch.no_grad(), record_function("target"):
+        # state; with twin critics the smaller estimate curbs overestimation (TD3). (self._part names
+        # the update's parts for a profile: see label_parts.)
+        with torch.no_grad(), self._part("target"):
             a_next = self.actor_target.from_standardised(z_next)
             if cfg.target_noise > 0:  # TD3's smoothing: a target action's neighbours should be worth as much
                 noise = torch.randn(a_next.shape, generator=self._target_gen, device=a_next.device)
@@ -544,7 +550,7 @@ class Agent:
             target = rewards + cfg.gamma * (1.0 - terminals) * q_next
 
         # The critics: regress each Q_i(s, a) on y; their losses summed, their gradients clipped together.
-        with record_function("critics"):
+        with self._part("critics"):
             q = self.critics.from_standardised(z, actions)  # (K, B, 1)
             critic_loss = (q - target).pow(2).mean(dim=(1, 2)).sum()
             self.critic_optimizer.zero_grad(set_to_none=True)
@@ -558,7 +564,7 @@ class Agent:
 
         # The actor: ascend the first critic's Q(s, mu(s)). Only the actor's gradients are asked for, so
         # the backward pass skips the critic's weight gradients (its next step would clear them anyway).
-        with record_function("actor"):
+        with self._part("actor"):
             pre = self.actor.preactivation(z)
             actor_loss = -self.critics.from_standardised(z, torch.tanh(pre), first=1).mean()
             if cfg.saturation_penalty > 0:
@@ -572,7 +578,7 @@ class Agent:
             self.actor_optimizer.step()
 
         # Polyak averaging: target <- tau * local + (1 - tau) * target, every weight in one call.
-        with torch.no_grad(), record_function("polyak"):
+        with torch.no_grad(), self._part("polyak"):
             torch._foreach_lerp_(*self._polyak, cfg.tau)
         return critic_loss.detach(), actor_loss.detach()
 

@@ -175,7 +175,7 @@ def gemm_floor(cfg: A.DDPGConfig, n: int) -> float:
 
 
 UPDATE_PARTS = ("target", "critics", "actor", "polyak")
-"""The parts of ``Agent.update`` that its ``record_function`` labels name, in order."""
+"""The parts of ``Agent.update`` that it labels for the profiler (``Agent.label_parts``), in order."""
 
 
 def profile_rows(agent: A.Agent, phases: int, top: int) -> tuple[list[dict], dict[str, float]]:
@@ -188,8 +188,10 @@ def profile_rows(agent: A.Agent, phases: int, top: int) -> tuple[list[dict], dic
     from torch.profiler import ProfilerActivity, profile
 
     run_phases(agent, 2)
+    agent.label_parts = True
     with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
         run_phases(agent, phases)
+    agent.label_parts = False
     updates = phases * agent.config.learn_updates
     events = sorted(prof.key_averages(group_by_input_shape=True), key=lambda e: e.self_cpu_time_total, reverse=True)
     total = sum(e.self_cpu_time_total for e in events)
