@@ -20,10 +20,13 @@ draws, the reward, the time limit) for N arms; the two Gymnasium classes only
 adapt that to the single-env and vector-env APIs, so arm i of a vector env is,
 by construction, the same computation as a single env.
 
-The course's own code drives the arm through :class:`UnityEnvironment`, a
+The course's own code drives the arm through ``UnityEnvironment``, a
 stand-in for ``unityagents.UnityEnvironment`` (brains, ``BrainInfo``,
-``reset(train_mode=True)``, ``step(actions)``), so the course notebook runs
-with one import changed.
+``reset(train_mode=True)``, ``step(actions)``) that sends the Unity build's
+own 33 numbers and takes its actions, so the course notebook runs with one
+import changed, and weights trained on Unity play unmodified. It lives in
+:mod:`unity_env`; ``from reacher_env import UnityEnvironment`` imports it on
+first use.
 
 Two functions work on observations alone: :func:`step_rewards` recomputes a
 step's reward from its two observations, and :func:`relabel_goals` gives
@@ -1269,211 +1272,27 @@ def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd:
     return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
-# --- The course's Unity API ---------------------------------------------------------
-UNITY_BRAIN_NAME = "ReacherBrain"
-"""The one brain of the course's Reacher build, as ``env.brain_names[0]`` names it."""
+# --- The course's Unity API, in unity_env.py -----------------------------------------
+_UNITY_NAMES = ("UnityEnvironment", "BrainInfo", "BrainParameters", "UNITY_BRAIN_NAME")
+"""What ``unity_env`` holds and this module hands out on first use (``from reacher_env import UnityEnvironment``)."""
 
 
-@dataclasses.dataclass(frozen=True)
-class BrainParameters:
-    """What ``env.brains[name]`` tells of a brain, as ``unityagents`` 0.4 did (the course's names)."""
+def __getattr__(name: str) -> Any:
+    """The course's Unity API from :mod:`unity_env`, imported when first asked for (PEP 562).
 
-    brain_name: str = UNITY_BRAIN_NAME
-    vector_observation_space_size: int = OBS_SIZE
-    num_stacked_vector_observations: int = 1
-    vector_action_space_size: int = ACTION_SIZE
-    vector_action_descriptions: tuple[str, ...] = ("",) * ACTION_SIZE
-    vector_action_space_type: str = "continuous"
-    vector_observation_space_type: str = "continuous"
-    number_visual_observations: int = 0
-    camera_resolutions: tuple = ()
-
-    def __str__(self) -> str:
-        return (f"Unity brain name: {self.brain_name}\n"
-                f"        Number of Visual Observations (per agent): {self.number_visual_observations}\n"
-                f"        Vector Observation space type: {self.vector_observation_space_type}\n"
-                f"        Vector Observation space size (per agent): {self.vector_observation_space_size}\n"
-                f"        Number of stacked Vector Observation: {self.num_stacked_vector_observations}\n"
-                f"        Vector Action space type: {self.vector_action_space_type}\n"
-                f"        Vector Action space size (per agent): {self.vector_action_space_size}\n"
-                f"        Vector Action descriptions: {', '.join(self.vector_action_descriptions)}")
-
-
-@dataclasses.dataclass
-class BrainInfo:
-    """One brain's agents after a reset or step, as ``unityagents`` 0.4 gave them (N agents)."""
-
-    vector_observations: np.ndarray
-    """(N, 33) float32: each agent's observation."""
-    rewards: list[float]
-    """N floats: each agent's reward for the step (0 after a reset)."""
-    local_done: list[bool]
-    """N bools: True on the step that ends the episode (step 1000)."""
-    max_reached: list[bool]
-    """N bools: the episode ended at its step limit (the only way it ends here), as ``local_done``."""
-    agents: list[int]
-    """N ids, 0 .. N-1."""
-    previous_vector_actions: np.ndarray
-    """(N, 4) float64: the actions of the last step, as sent (zeros after a reset)."""
-    visual_observations: list = dataclasses.field(default_factory=list)
-    """Always empty: the build has no cameras for its agents."""
-    text_observations: list[str] = dataclasses.field(default_factory=list)
-    """N empty strings."""
-
-
-class UnityEnvironment:
-    """The course's ``unityagents.UnityEnvironment``, on this MuJoCo arm: the course notebook runs unchanged.
-
-    Replace ``from unityagents import UnityEnvironment`` by ``from reacher_env import UnityEnvironment``;
-    the rest of the course's loop stays as it is::
-
-        env = UnityEnvironment(file_name="Reacher.app", num_agents=20)
-        brain_name = env.brain_names[0]
-        env_info = env.reset(train_mode=True)[brain_name]
-        states = env_info.vector_observations          # (20, 33)
-        while True:
-            env_info = env.step(actions)[brain_name]   # actions (20, 4)
-            ...
-            if np.any(env_info.local_done):
-                break
-
-    Agent i behaves as ``gym.make(ENV_ID)`` reset with seed ``seed + i`` (one model holds all the arms, as
-    :class:`ReacherVectorEnv`); later episodes continue each agent's generator. As in Unity, stepping after
-    an episode's end raises until ``reset()``.
-
-    Args:
-        file_name: The Unity build's path in the course's code: accepted and ignored.
-        num_agents: Arms N: 1 (the course's version 1) or 20 (version 2), or any N >= 1.
-        seed: Seed of the first reset (Unity's ``seed``).
-        dynamics: A key of :data:`DYNAMICS`.
-        no_graphics: Accepted and ignored (nothing is drawn; render frames with :class:`ReacherEnv`).
-        worker_id: Accepted and ignored (Unity's port offset; there is no port).
+    ``from reacher_env import UnityEnvironment`` is the one line the course's code changes; ``unity_env`` imports
+    this module, so this one imports it only here, where no cycle can form.
     """
+    if name in _UNITY_NAMES:
+        import unity_env
 
-    def __init__(self, file_name: str | None = None, *, num_agents: int = 1, seed: int = 0,
-                 dynamics: str = DEFAULT_DYNAMICS, no_graphics: bool = True, worker_id: int = 0) -> None:
-        if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 1:
-            raise ValueError(f"num_agents must be an integer >= 1 (1 or 20 in the course), got {num_agents!r}")
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise ValueError(f"seed must be an integer, got {seed!r}")
-        make_dynamics(dynamics)  # a bad spec fails here
-        self.num_agents, self.dynamics, self._seed = num_agents, dynamics, seed
-        self.reset_parameters = {"goal_speed": GOAL_SPEED, "goal_size": GOAL_SIZE}
-        self.academy_name = "Academy"
-        self._brain = BrainParameters()
-        self._envs = ReacherVectorEnv(num_agents, dynamics=dynamics)
-        self._reset_seed: int | None = seed  # the first reset seeds the agents; later ones continue them
-        self._done: bool | None = None  # None: never reset; True: the episode ended, reset() first
+        return getattr(unity_env, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-    @property
-    def brain_names(self) -> list[str]:
-        """The one brain's name: ``["ReacherBrain"]``."""
-        return [self._brain.brain_name]
 
-    @property
-    def external_brain_names(self) -> list[str]:
-        """The brains Python acts for: the one brain."""
-        return self.brain_names
-
-    @property
-    def brains(self) -> dict[str, BrainParameters]:
-        """``{brain name: BrainParameters}``."""
-        return {self._brain.brain_name: self._brain}
-
-    @property
-    def number_brains(self) -> int:
-        """Brains in the build: one."""
-        return 1
-
-    @property
-    def number_external_brains(self) -> int:
-        """Brains that Python acts for: the one."""
-        return 1
-
-    @property
-    def global_done(self) -> bool | None:
-        """True once the episode has ended (step 1000), None before the first reset."""
-        return self._done
-
-    def reset(self, train_mode: bool = True, config: dict[str, float] | None = None,
-              lesson: int | None = None) -> dict[str, BrainInfo]:
-        """Start an episode for every agent; return ``{brain name: BrainInfo}``.
-
-        Args:
-            train_mode: Unity's fast, unrendered mode: accepted and ignored (this env is always fast).
-            config: Reset parameters to change, ``goal_speed`` and ``goal_size``; they hold for later resets.
-            lesson: Unity's curriculum lesson: accepted and ignored.
-
-        Raises:
-            ValueError: an unknown reset parameter (:data:`RESET_OPTIONS`), or a value that is not a number.
-        """
-        obs, _ = self._envs.reset(seed=self._reset_seed, options=config)  # checks config; the agents' draws go on
-        self.reset_parameters.update({k: float(v) for k, v in (config or {}).items()})
-        self._reset_seed, self._done = None, False
-        n = self.num_agents
-        return self._info(obs, np.zeros(n), np.zeros(n, dtype=bool), np.zeros((n, ACTION_SIZE)))
-
-    def step(self, vector_action: Any = None, memory: Any = None, text_action: Any = None) -> dict[str, BrainInfo]:
-        """Hold each agent's action (4 torques in [-1, 1]) for one step; return ``{brain name: BrainInfo}``.
-
-        Args:
-            vector_action: (N, 4), a flat list of N * 4 numbers, (4,) for one agent, a
-                ``{brain name: actions}`` dict of one of these, or None (all zeros, as Unity sent).
-            memory: Unity's memories: accepted and ignored.
-            text_action: Unity's text actions: accepted and ignored.
-
-        Raises:
-            ValueError: actions of another size or shape, not numbers, or NaN or infinite.
-            RuntimeError: ``step()`` before ``reset()``, or after the episode ended.
-        """
-        if self._done is None:
-            raise RuntimeError("step() called before reset(): call env.reset(train_mode=True) first")
-        if self._done:
-            raise RuntimeError("the episode is completed (step 1000): reset the environment with reset()")
-        actions = self._actions(vector_action)
-        obs, rewards, _, truncated, _ = self._envs.step(actions)
-        self._done = bool(truncated.any())
-        return self._info(obs, rewards, truncated, actions)
-
-    def _actions(self, vector_action: Any) -> np.ndarray:
-        """``vector_action`` as (N, 4) float64, or a ValueError that names the shapes it may have."""
-        n = self.num_agents
-        if isinstance(vector_action, dict):
-            if set(vector_action) != set(self.brain_names):
-                raise ValueError(f"a dict of actions must have the one key {self.brain_names[0]!r}, "
-                                 f"got {sorted(map(str, vector_action))}")
-            vector_action = vector_action[self.brain_names[0]]
-        if vector_action is None:
-            return np.zeros((n, ACTION_SIZE))
-        expected = f"({n}, {ACTION_SIZE}) or {n * ACTION_SIZE} numbers" + (f" or ({ACTION_SIZE},)" if n == 1 else "")
-        try:
-            a = np.asarray(vector_action, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"actions must be numbers of shape {expected}, got {vector_action!r:.80}") from e
-        if a.shape not in ((n, ACTION_SIZE), (n * ACTION_SIZE,)):
-            raise ValueError(f"actions must have shape {expected} for {n} agent(s), got shape {a.shape}")
-        return _check_actions(a.reshape(n, ACTION_SIZE), (n, ACTION_SIZE))
-
-    def _info(self, obs: np.ndarray, rewards: np.ndarray, done: np.ndarray,
-              actions: np.ndarray) -> dict[str, BrainInfo]:
-        n, ended = self.num_agents, [bool(d) for d in done]
-        info = BrainInfo(vector_observations=obs.copy(), rewards=[float(r) for r in rewards], local_done=ended,
-                         max_reached=list(ended), agents=list(range(n)), previous_vector_actions=actions.copy(),
-                         text_observations=[""] * n)
-        return {self._brain.brain_name: info}
-
-    def close(self) -> None:
-        """Free the env (Unity's closed its build's process)."""
-        self._envs.close()
-
-    def __str__(self) -> str:
-        params = "\n\t\t".join(f"{k} -> {v}" for k, v in self.reset_parameters.items())
-        return (f"Unity Academy name: {self.academy_name}\n"
-                f"        Number of Brains: {self.number_brains}\n"
-                f"        Number of External Brains : {self.number_external_brains}\n"
-                f"        Lesson number : 0\n"
-                f"        Reset Parameters :\n\t\t{params}\n{self._brain}")
-
+def __dir__() -> list[str]:
+    """This module's names, and the Unity API's that :func:`__getattr__` hands out."""
+    return sorted([*globals(), *_UNITY_NAMES])
 
 
 gym.register(
