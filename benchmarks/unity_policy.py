@@ -8,9 +8,14 @@ each dynamics, prints each one's mean score, and records each run in the results
 ``transfer/<dynamics>``. The issue's target for ``../shared/unity_policies/ddpg_20arm_actor.pth`` on the default
 dynamics is 36 (its Unity training log's last ten episodes: 37.7-38.9, with noise).
 
+``--map`` probes the map between the frames instead (``unity_env``'s docstring derives it): the actor plays the
+port's env through another conversion of its numbers and actions (:data:`MAPS`), recorded under
+``transfer_map/<map>/<dynamics>``. Only the facade's map should score high.
+
 The checkpoint is not the project's (it stays in ``../shared``): this is a benchmark, not a test.
 
     python benchmarks/unity_policy.py --actor ../shared/unity_policies/ddpg_20arm_actor.pth [--dynamics damped unity]
+        [--map facade rotation ...]
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -109,6 +115,83 @@ def play(actor: nn.Module, dynamics: str, arms: int = 20, episodes: int = 5, see
     return scores
 
 
+class FrameMap(NamedTuple):
+    """A candidate map from the port's frame to Unity's, for :func:`convert` (a probe of ``unity_env``'s map)."""
+
+    axes: tuple[tuple[float, ...], ...]
+    """``M``: a port position ``p`` is ``M @ p`` in Unity's axes."""
+    axial_sign: float
+    """Angular velocities, quaternions' vector parts and torques map by ``axial_sign * M``."""
+    speed_sign: float
+    """The goal's speed (column 32) is sent times this."""
+    com: bool
+    """The lower segment's velocity at the build's centre of mass (True) or at its capsule's centre."""
+
+
+_S = tuple(map(tuple, unity_env.UNITY_AXES.tolist()))
+MAPS: dict[str, FrameMap | None] = {
+    "facade": None,  # unity_env's own: the reflection S, axial quantities negated
+    "reflection": FrameMap(_S, -1.0, 1.0, True),
+    "no-axial-negation": FrameMap(_S, 1.0, 1.0, True),
+    "rotation": FrameMap(((1, 0, 0), (0, 0, 1), (0, -1, 0)), 1.0, 1.0, True),
+    "mirror-task": FrameMap(((1, 0, 0), (0, 0, 1), (0, -1, 0)), 1.0, -1.0, True),
+    "capsule-centre": FrameMap(_S, -1.0, 1.0, False),
+}
+"""The maps ``--map`` plays: the facade's; the same written as a :class:`FrameMap` (it plays as the facade does);
+the reflection without the axial sign; a proper rotation ``u = (x, z, -y)``; that rotation with the goal's speed
+negated too (the mirror image of the task); the facade's map with the lower segment's velocity at its capsule's
+centre."""
+
+
+def convert(obs: np.ndarray, frame: FrameMap) -> np.ndarray:
+    """Unity's 33 numbers from the port's observations (N, 33) under the candidate map ``frame``."""
+    m, sign = np.array(frame.axes, dtype=np.float64), frame.axial_sign
+    o = np.asarray(obs, dtype=np.float64)
+    out = np.empty_like(o)
+    rest = np.broadcast_to(unity_env.UNITY_REST_QUAT, (len(o), 4))
+    for start, seg in ((0, "upper_arm"), (13, "lower_arm")):
+        centre, quat = o[:, reacher_env.OBS[f"{seg}_pos"]], o[:, reacher_env.OBS[f"{seg}_quat"]]
+        spin, speed = o[:, reacher_env.OBS[f"{seg}_angvel"]], o[:, reacher_env.OBS[f"{seg}_vel"]]
+        if seg == "lower_arm" and frame.com:
+            lever = unity_env.UNITY_LOWER_COM_SHIFT / (reacher_env.HAND_DEPTH - reacher_env.LOWER_ARM_CENTRE)
+            speed = speed + np.cross(spin, lever * (o[:, reacher_env.OBS["hand_pos"]] - centre))
+        out[:, start:start + 3] = centre @ m.T
+        motion = np.concatenate([sign * quat[:, 1:] @ m.T, quat[:, :1]], axis=1)
+        out[:, start + 3:start + 7] = unity_env._quat_mul_xyzw(motion, rest)
+        out[:, start + 7:start + 10] = sign * spin @ m.T
+        out[:, start + 10:start + 13] = speed @ m.T
+    out[:, 26:29] = o[:, reacher_env.OBS["goal_pos"]] @ m.T
+    out[:, 29:32] = unity_env.UNITY_HAND_LOCAL
+    out[:, 32:33] = frame.speed_sign * o[:, reacher_env.OBS["goal_speed"]]
+    return out.astype(np.float32)
+
+
+def convert_actions(actions: np.ndarray, frame: FrameMap) -> np.ndarray:
+    """The port's actions (N, 4) for Unity's torques about X and Z under ``frame``: ``tau_p = sign * M^T tau_u``."""
+    m, a = np.array(frame.axes, dtype=np.float64), np.asarray(actions, dtype=np.float64)
+    zero = np.zeros(len(a))
+    torques = [frame.axial_sign * np.stack([a[:, i], zero, a[:, i + 1]], axis=1) @ m for i in (0, 2)]
+    return np.concatenate([t[:, :2] for t in torques], axis=1)
+
+
+def play_map(actor: nn.Module, dynamics: str, frame: FrameMap, arms: int = 20, episodes: int = 5,
+             seed: int = 0) -> np.ndarray:
+    """As :func:`play`, on the port's vector env seeded alike, with ``frame``'s conversions: (episodes, arms)."""
+    envs = reacher_env.ReacherVectorEnv(arms, dynamics=dynamics)
+    scores = np.zeros((episodes, arms))
+    for episode in range(episodes):
+        obs, _ = envs.reset(seed=seed if episode == 0 else None)
+        while True:
+            with torch.no_grad():
+                actions = actor(torch.as_tensor(convert(obs, frame))).numpy()
+            obs, rewards, _, truncated, _ = envs.step(convert_actions(actions, frame))
+            scores[episode] += rewards
+            if truncated.any():
+                break
+    envs.close()
+    return scores
+
+
 def sha256(path: str | os.PathLike) -> str:
     """The file's SHA-256, hex: which weights a record scored."""
     with open(path, "rb") as f:
@@ -123,6 +206,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--arms", type=int, default=20)
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0, help="the facade's seed")
+    parser.add_argument("--map", nargs="+", default=["facade"], choices=list(MAPS),
+                        help="probe: the maps between the frames to play (default: the facade's; see MAPS)")
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
     args = parser.parse_args(argv)
@@ -132,20 +217,25 @@ def main(argv: Sequence[str] | None = None) -> None:
     command = " ".join(["python benchmarks/unity_policy.py", *(sys.argv[1:] if argv is None else argv)])
     actor = load_actor(args.actor)
     digest = sha256(args.actor)
-    for dynamics in args.dynamics:
+    for name, dynamics in ((name, dynamics) for name in args.map for dynamics in args.dynamics):
         t0 = time.perf_counter()
-        scores = play(actor, dynamics, args.arms, args.episodes, args.seed)
+        frame = MAPS[name]
+        if frame is None:
+            scores, key = play(actor, dynamics, args.arms, args.episodes, args.seed), f"transfer/{dynamics}"
+        else:
+            scores = play_map(actor, dynamics, frame, args.arms, args.episodes, args.seed)
+            key = f"transfer_map/{name}/{dynamics}"
         episode_means = scores.mean(axis=1)
-        entry = {"actor": os.path.basename(args.actor), "actor_sha256": digest, "dynamics": dynamics,
+        entry = {"actor": os.path.basename(args.actor), "actor_sha256": digest, "dynamics": dynamics, "map": name,
                  "arms": args.arms, "episodes": args.episodes, "seed": args.seed,
                  "mean": round(float(episode_means.mean()), 2), "std": round(float(episode_means.std()), 2),
                  "episode_means": [round(float(s), 3) for s in episode_means],
                  "scores": [[round(float(s), 2) for s in row] for row in scores],
                  "default": dynamics == reacher_env.DEFAULT_DYNAMICS, "target": TARGET,
                  "wall_seconds": round(time.perf_counter() - t0, 1), **results.provenance(command)}
-        results.save_result(args.results, f"transfer/{dynamics}", entry)
-        bar = f" (target {TARGET:g})" if dynamics == reacher_env.DEFAULT_DYNAMICS else ""
-        print(f"transfer/{dynamics}: mean score {entry['mean']:.2f}{bar} over {args.episodes} episodes of "
+        results.save_result(args.results, key, entry)
+        bar = f" (target {TARGET:g})" if dynamics == reacher_env.DEFAULT_DYNAMICS and frame is None else ""
+        print(f"{key}: mean score {entry['mean']:.2f}{bar} over {args.episodes} episodes of "
               f"{args.arms} arms; episode means {', '.join(f'{s:.2f}' for s in episode_means)}", flush=True)
     print(f"machine: {results.machine_info()}")
 

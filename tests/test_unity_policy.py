@@ -10,6 +10,7 @@ import torch
 import unity_policy
 
 import reacher_env
+import unity_env
 
 
 def saved_actor(tmp_path, seed: int = 0, drop=("bn1.num_batches_tracked",), change=None):
@@ -68,3 +69,27 @@ def test_the_benchmark_plays_through_the_facade_and_records_each_dynamics(tmp_pa
     actor = unity_policy.load_actor(path)
     np.testing.assert_array_equal(unity_policy.play(actor, "damped", arms=2, episodes=2).round(2),
                                   np.array(data["transfer/damped"]["scores"]))
+
+
+def test_the_probes_reflection_is_the_facades_map_and_the_others_differ_from_it():
+    envs = reacher_env.ReacherVectorEnv(4)
+    obs, _ = envs.reset(seed=2)
+    for _ in range(20):
+        obs, *_ = envs.step(np.full((4, 4), 0.7))
+    reflection = unity_policy.MAPS["reflection"]
+    np.testing.assert_array_equal(unity_policy.convert(obs, reflection), unity_env.unity_observation(obs))
+    actions = np.random.default_rng(0).uniform(-1, 1, (4, 4))
+    np.testing.assert_array_equal(unity_policy.convert_actions(actions, reflection), unity_env.port_actions(actions))
+    for name, frame in unity_policy.MAPS.items():
+        if frame is not None and name != "reflection":
+            assert not np.allclose(unity_policy.convert(obs, frame), unity_env.unity_observation(obs)), name
+
+
+def test_the_map_probe_records_under_its_own_key(tmp_path):
+    _, path = saved_actor(tmp_path)
+    out = tmp_path / "results.json"
+    unity_policy.main(["--actor", str(path), "--results", str(out), "--arms", "1", "--episodes", "1",
+                       "--dynamics", "damped", "--map", "facade", "rotation"])
+    data = json.loads(out.read_text())
+    assert sorted(data) == ["transfer/damped", "transfer_map/rotation/damped"]
+    assert data["transfer_map/rotation/damped"]["map"] == "rotation" and data["transfer/damped"]["map"] == "facade"
