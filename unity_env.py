@@ -39,19 +39,23 @@ conjugation, ``S R S``: a turn by ``phi`` about ``n`` becomes a turn by ``-phi``
 - torques: ``tau_p = -S tau_u``. Unity's ``150 (a0, 0, a1)`` about (X, Y, Z) is the port's ``150 (-a0, -a1, 0)``
   about (x, y, z): the port's action is minus Unity's (:func:`port_actions`).
 
-A proper rotation instead, e.g. ``u = (x, z, -y)``, keeps the axial vectors' signs but turns the goal's circle the
-other way about the vertical: the goal would travel against the sign of its speed (column 32). Flipping that sign
-too describes the mirror image of the task, not the same arm. Measured with a public DDPG actor trained on Unity
-(``benchmarks/unity_policy.py``; one episode of 20 arms, seed 0, on the ``damped`` and ``unity`` dynamics): this
-map scores 38.0 and 31.8; without negating the axial quantities, 0.1 and 0.5; the proper rotation, 14.6 and 11.7;
-the proper rotation with the goal's speed negated (the mirror-image task), 35.6 and 25.8.
+A proper rotation instead, e.g. ``u = (x, z, -y)``, keeps the axial quantities' signs but turns the goal's circle
+the other way about the vertical: the goal it sends would travel against the sign of its speed (column 32), not as
+Unity's script moves it. Negating the speed too makes a consistent map as well: it sends each of the port's episodes
+as the mirror image of the one the reflection sends, an episode the build could as well have played, since the task
+is mirror-symmetric. Between those two the port's construction decides, not physics: its goal is Unity's formula with
+Unity's z as its y, and its goal's speed is the build's draw, sent as it is. Measured with a public DDPG actor trained
+on Unity, 5 episodes of 20 arms, seed 0, on the ``damped`` and ``unity`` dynamics (``benchmarks/unity_policy.py
+--map``): this map scores 37.0 and 29.9; without negating the axial quantities, 0.1 and 0.4; the proper rotation,
+14.9 and 12.5; the proper rotation with the goal's speed negated (the mirror image), 36.7 and 27.9. So the actor
+tells the consistent maps from the others, and plays the two consistent ones about alike.
 
 Two of the 33 numbers are not the port's at all. Columns 29-31 are the hand's local position in the lower segment,
 always (0, 1, 0) (the segment's scale is 3 along its axis; the hand sits 3 below its centre). And Unity's velocity
 is its body's centre of mass's: the hand's sphere shares the lower segment's mass (by volume, as Unity gives a body's
 mass to its colliders), so that centre lies :data:`UNITY_LOWER_COM_SHIFT` (1.45) below the capsule's centre, toward
 the hand, on every dynamics (it is the build's geometry, not the port's). The port's sensor reads the capsule's
-centre; the facade adds ``w x`` the lever (measured without it: 36.4 and 22.1).
+centre; the facade adds ``w x`` the lever (measured without it: 36.2 and 22.0).
 
 This module needs MuJoCo, Gymnasium and NumPy (through :mod:`reacher_env`); it does not import torch.
 """

@@ -110,6 +110,24 @@ def test_the_reset_observation_is_the_course_notebooks_first_state(num_agents, d
         assert (np.abs(states[:, 32]) <= reacher_env.GOAL_SPEED).all()
 
 
+def test_the_goal_sent_moves_as_unitys_script_moves_it_by_its_speed():
+    """``(8 sin a, -1, 8 cos a)``, ``a`` growing by the speed sent each tick, which is the port's draw as it is.
+
+    A proper rotation of the port's frame would send the goal travelling against its speed.
+    """
+    env = UnityEnvironment(num_agents=20, seed=3)
+    before = env.reset()["ReacherBrain"].vector_observations.astype(np.float64)
+    port, _ = reacher_env.ReacherVectorEnv(20).reset(seed=3)
+    np.testing.assert_array_equal(before[:, 32], port[:, reacher_env.OBS["goal_speed"]][:, 0])
+    after = env.step(np.zeros((20, 4)))["ReacherBrain"].vector_observations.astype(np.float64)
+    angle = [np.degrees(np.arctan2(s[:, 26], s[:, 28])) for s in (before, after)]
+    turned = (angle[1] - angle[0] + 180) % 360 - 180
+    assert (before[:, 32] > 0.1).any() and (before[:, 32] < -0.1).any()  # goals going both ways
+    np.testing.assert_allclose(turned, reacher_env.TICKS_PER_STEP * before[:, 32], atol=1e-3)
+    # The goal's start is a whole degree, as Unity's Random.Range(0, 360).
+    np.testing.assert_allclose(angle[0] % 360, np.round(angle[0]) % 360, atol=1e-3)
+
+
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``v`` turned by the unit quaternions ``q`` (x, y, z, w), rows of (N, 4) and (N, 3): the usual formula."""
     u, w = q[:, :3], q[:, 3:]
