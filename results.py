@@ -21,7 +21,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from agent import SOLVED_SCORE, DDPGConfig, TrainResult, atomic_write
+from agent import DDPGConfig, atomic_write
+from training import SOLVED_SCORE, TrainResult
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
 PROVENANCE = ("command", "commit", "date", "machine")
@@ -145,7 +146,7 @@ def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, 
     """The results entry of one training run: what every reader may rely on, then ``extra``.
 
     Args:
-        result: What :func:`agent.train` returned.
+        result: What :func:`training.train` returned.
         config: The config it trained with.
         seed: The run's seed.
         arms: Arms it trained (1, or N of a vector env).

@@ -2,7 +2,7 @@
 
 The targets (:data:`TARGET_MINUTES`) are the median minutes to solve that
 the project aims at on a 2-core machine. This times whole training episodes
-(env steps, acting, storing and the learning phases, as ``agent.train`` runs
+(env steps, acting, storing and the learning phases, as ``training.train`` runs
 them) of the default and of other schedules and sizes: the previous default,
 fewer and larger batches, smaller networks, and no learning at all (the
 floor set by the env and the actor alone). The variants
@@ -33,6 +33,7 @@ from bench_solve import make_env
 import agent as A
 import reacher_env
 import results
+import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -81,7 +82,7 @@ def main() -> None:
     for r in range(args.rounds + 1):
         for name, (env, agent) in runs.items():
             done, t0 = agent.updates, time.perf_counter()
-            A.train(env, agent, n_episodes=1, seed=r, checkpoint_dir=None, stop_when_solved=False, progress=False)
+            T.train(env, agent, n_episodes=1, seed=r, checkpoint_dir=None, stop_when_solved=False, progress=False)
             if r > 0:
                 seconds[name].append(time.perf_counter() - t0)
                 updates[name].add(agent.updates - done)

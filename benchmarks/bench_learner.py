@@ -47,6 +47,7 @@ import torch.nn.functional as F
 import agent as A
 import reacher_env
 import results
+import training as T
 
 S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])
@@ -217,14 +218,14 @@ def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]
         env = gym.make(reacher_env.ENV_ID)
         learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=reacher_env.goal_relabeller(env))
         torch.set_num_threads(n)
-        A.rollout(env, learner.act, seed=0, on_step=learner.step)  # 1000 transitions: the warm-up
+        T.rollout(env, learner.act, seed=0, on_step=learner.step)  # 1000 transitions: the warm-up
         runs.append((n, env, learner))
     best = dict.fromkeys(threads, float("inf"))
     for _ in range(episodes):
         for n, env, learner in runs:
             torch.set_num_threads(n)
             t0 = time.perf_counter()
-            A.rollout(env, learner.act, on_step=learner.step)
+            T.rollout(env, learner.act, on_step=learner.step)
             best[n] = min(best[n], time.perf_counter() - t0)
     return best
 

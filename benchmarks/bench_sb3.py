@@ -20,9 +20,9 @@ import time
 import gymnasium as gym
 import torch
 
-import agent as A
 import reacher_env
 import results
+import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -53,7 +53,7 @@ def main() -> None:
             scores = self.training_env.envs[0].get_episode_rewards()
             if len(scores) > len(self.times):  # an episode ended: judge it (once, not every step)
                 self.times.append(now)
-                if A.solved_at(scores) is not None:
+                if T.solved_at(scores) is not None:
                     self.solved_time = now
                     return False
             return now < self.limit_s
@@ -66,8 +66,8 @@ def main() -> None:
         model.learn(total_timesteps=args.episodes * reacher_env.MAX_EPISODE_STEPS, callback=stop)
         wall = time.perf_counter() - start
         scores = [float(s) for s in env.get_episode_rewards()]
-        solved = A.solved_at(scores)
-        means = A.trailing_means(scores).tolist()
+        solved = T.solved_at(scores)
+        means = T.trailing_means(scores).tolist()
         entry = {"algo": name, "sb3_version": sb3.__version__, "seed": args.seed, "episodes_run": len(scores),
                  "solved_episode": solved, "solved_minutes": round(stop.solved_time / 60, 2)
                  if stop.solved_time else None, "wall_minutes": round(wall / 60, 2),

@@ -25,6 +25,7 @@ import agent as A
 import model
 import reacher_env
 import results
+import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 10_000
@@ -78,8 +79,8 @@ def main() -> None:
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")
             os.makedirs(checkpoint_dir, exist_ok=True)
-        result = A.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
-        evaluation = A.evaluate(make_env(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)  # quick
+        result = T.train(env, agent, args.episodes, checkpoint_dir=checkpoint_dir, progress=args.progress)
+        evaluation = T.evaluate(make_env(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)  # quick
         entry = results.run_entry(
             result, cfg, seed=seed, arms=args.arms, budget=args.episodes, dynamics=args.dynamics,
             command=" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),

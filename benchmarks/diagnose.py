@@ -1,6 +1,6 @@
 """Why a seed never learns: a training run with per-episode figures of the learner, recorded in results.json.
 
-A :class:`Probe` watches an :class:`agent.Agent` as :func:`agent.train` drives it, and after each episode logs
+A :class:`Probe` watches an :class:`agent.Agent` as :func:`training.train` drives it, and after each episode logs
 (:data:`FIGURES`):
 
 - each critic's mean Q on a fixed batch, of the stored actions and of the actor's;
@@ -35,6 +35,7 @@ from bench_solve import EVAL_SEED, make_env
 import agent as A
 import reacher_env
 import results
+import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXED_BATCH = 1024
@@ -109,7 +110,7 @@ class Probe:
         self._episode_open = True
 
     def close_episode(self) -> None:
-        """Log the episode that just ended (:func:`agent.train` calls ``reset`` at each start; call this after)."""
+        """Log the episode that just ended (:func:`training.train` calls ``reset`` at each start; call this after)."""
         f = self.figures
         f["actor_at_bounds"].append(self._actor_bound / max(self._entries, 1))
         f["played_at_bounds"].append(self._played_bound / max(self._entries, 1))
@@ -174,10 +175,10 @@ def _norm(grads: tuple[torch.Tensor, ...]) -> float:
 
 
 def diagnosed_train(env, agent: A.Agent, n_episodes: int, probe_seed: int = 12_345,
-                    **train_kwargs) -> tuple[A.TrainResult, Probe]:
-    """:func:`agent.train` with a :class:`Probe` on ``agent``; returns the result and the probe."""
+                    **train_kwargs) -> tuple[T.TrainResult, Probe]:
+    """:func:`training.train` with a :class:`Probe` on ``agent``; returns the result and the probe."""
     probe = Probe(agent, probe_seed)
-    result = A.train(env, agent, n_episodes, **train_kwargs)
+    result = T.train(env, agent, n_episodes, **train_kwargs)
     if probe._episode_open:
         probe.close_episode()
     return result, probe
@@ -258,7 +259,7 @@ def main(argv: list[str] | None = None, make: Callable = make_env) -> None:
         env = make(args.arms, args.dynamics)
         agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env))
         result, probe = diagnosed_train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
-        evaluation = A.evaluate(make(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)
+        evaluation = T.evaluate(make(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)
         entry = results.run_entry(result, cfg, seed=seed, arms=args.arms, budget=args.episodes,
                                   dynamics=args.dynamics, command=command, evaluation=evaluation,
                                   eval_weights="final", eval_seed=EVAL_SEED, preset=args.preset,

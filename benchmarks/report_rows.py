@@ -58,7 +58,7 @@ class Row:
 
 
 SCHEDULE_5X256 = dict(learn_updates=5, batch_size=256)
-"""5 updates of batch 256 every 10 steps: one arm's default before appendix D's choice."""
+"""5 updates of batch 256 every 10 steps: the cheaper schedule, which appendix D set against the default."""
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default's schedule (15 updates of batch 128 every 10 steps): the twin-critic probe on seeds 0-13,
@@ -67,7 +67,7 @@ DEFAULT_1ARM = Row("default, one arm, tuning seeds",
                    run_keys("tuning", 1, "_twin", [*range(14), 100, 101, 102, 103, 107]),
                    note="the twin-critic probe: seeds 10, 2, 1, 9, 0 and 3-7 in that order, then 8 and 11-13; "
                         "then appendix D's control: 100, then 103, 107, 101 and 102")
-U5B256_1ARM = Row("5 updates of batch 256 every 10 steps (the default before appendix D)",
+U5B256_1ARM = Row("5 updates of batch 256 every 10 steps (the cheaper schedule)",
                   run_keys("tuning", 1, "_u5b256", list(range(5))), fields=SCHEDULE_5X256,
                   note="chosen over the default's schedule on seeds 0-4; appendix D chose back")
 SMALL_1ARM = Row("one arm, 5 updates of batch 256, networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
@@ -106,11 +106,11 @@ EVAL_SEEDS = {1: range(200, 220), 20: range(200, 210)}
 """The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
 EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
 EVAL_20ARM = Row("default, twenty arms, evaluation seeds", run_keys("eval", 20, "", list(EVAL_SEEDS[20])), arms=20)
-EVAL_BEFORE_1ARM = Row("the cheaper schedule, evaluated before", run_keys("eval", 1, "", list(range(100, 120))),
+EVAL_CHEAPER_1ARM = Row("the cheaper schedule, evaluated before", run_keys("eval", 1, "", list(range(100, 120))),
                        fields=SCHEDULE_5X256,
                        note="the default then, frozen and run once on these seeds before they were tuning seeds, "
                             "on the update with flat weight vectors (Intel Xeon)")
-EVAL_BEFORE_20ARM = Row("default, twenty arms, evaluated before", run_keys("eval", 20, "", list(range(100, 110))),
+EVAL_SEEDS100_20ARM = Row("default, twenty arms, evaluated before", run_keys("eval", 20, "", list(range(100, 110))),
                         arms=20, note="frozen and run once on these seeds before they were tuning seeds (Intel Xeon)")
 # Issue 36's choice: candidates on tuning seeds 100-119 (the evaluation seeds before, now seen), by the rule below,
 # stated before their runs (commit aee424d). A candidate's row lists every seed; the runs so far count.
@@ -124,7 +124,7 @@ CHOICE_MIN_SEEDS = 5
 """A candidate is judged on at least this many seeds ..."""
 CHOICE_BUDGET = 200
 """... each given this many episodes."""
-CHOICE_DEFAULT_NOW = Row("the cheaper schedule: 5 updates of batch 256",
+CHOICE_CHEAPER = Row("the cheaper schedule: 5 updates of batch 256",
                          run_keys("tuning", 1, "_u5b256", list(CHOICE_SEEDS)), fields=SCHEDULE_5X256,
                          note="extends its tuning row (seeds 0-4); on the update without flat vectors")
 CHOICE_CONTROL = Row("15 updates of batch 128 every 10 steps (the control, now the default)",
@@ -137,14 +137,14 @@ CHOICE_SATURATION = Row("the cheaper schedule, the saturation penalty",
                         run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)),
                         fields=dict(SCHEDULE_5X256, saturation_penalty=1.0),
                         note="hardest seeds first: 103 and 107, then 100-102")
-CHOICES = [EVAL_BEFORE_1ARM, CHOICE_DEFAULT_NOW, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
+CHOICES = [EVAL_CHEAPER_1ARM, CHOICE_CHEAPER, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.
-DEFAULT_UNITY_1ARM = Row("one arm, 5 updates of batch 256, on Unity's dynamics",
+CHEAPER_UNITY_1ARM = Row("one arm, 5 updates of batch 256, on Unity's dynamics",
                          run_keys("tuning", 1, "_unity", [0, 1]), fields=SCHEDULE_5X256, dynamics="unity")
 PROBES = [
     SMALL_1ARM,
-    DEFAULT_UNITY_1ARM,
+    CHEAPER_UNITY_1ARM,
     SCHEDULE_20ARM,
     Row("one arm, 5 updates of batch 128 every 10 steps, learning rates 3e-4, tau 3e-3",
         run_keys("tuning", 1, "_utd0.5_lr3e-4_tau3e-3", [2, 4]),
@@ -204,7 +204,7 @@ STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 
-ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, EVAL_BEFORE_1ARM, EVAL_BEFORE_20ARM, *REPRODUCE, *TEMPLATE_PROBES,
+ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, EVAL_CHEAPER_1ARM, EVAL_SEEDS100_20ARM, *REPRODUCE, *TEMPLATE_PROBES,
                    DEFAULT_1ARM, U5B256_1ARM, SCHEDULE_20ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""

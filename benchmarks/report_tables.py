@@ -46,10 +46,11 @@ from records import (
 from report_rows import (
     ABLATIONS,
     ABLATIONS_20ARM,
+    CHEAPER_UNITY_1ARM,
     CHOICE_AT_HAND,
     CHOICE_BUDGET,
+    CHOICE_CHEAPER,
     CHOICE_CONTROL,
-    CHOICE_DEFAULT_NOW,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
     CHOICE_SATURATION,
@@ -57,11 +58,10 @@ from report_rows import (
     CHOICE_SOLVED_SHARE,
     CHOICES,
     DEFAULT_1ARM,
-    DEFAULT_UNITY_1ARM,
     EVAL_1ARM,
     EVAL_20ARM,
-    EVAL_BEFORE_1ARM,
-    EVAL_BEFORE_20ARM,
+    EVAL_CHEAPER_1ARM,
+    EVAL_SEEDS100_20ARM,
     FINAL_20ARM,
     GOAL_PROBE,
     HAND_PROBE,
@@ -88,7 +88,8 @@ from report_rows import (
 
 import agent
 import reacher_env
-from agent import trailing_means
+import training
+from training import trailing_means
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "results.json")
@@ -198,6 +199,26 @@ def physics_rule_table(data: dict) -> str:
         verdict = "yes" if r["a"] and r["b"] and r["c"] else "no"
         lines.append(f"| {r['name']} | {_seeds_text(r['runs'])} | {r['reached']} of {len(r['runs'])} "
                      f"| {r['best100']:.2f} | {fits} | {controller} | {verdict} |")
+    return "\n".join(lines)
+
+
+UNITY_POLICY_LOG = "37.7-38.9"
+"""The shared Unity-trained DDPG actor's last ten training episodes on the Unity build, with noise (its training
+log; ``../shared/unity_policies/README.md``): a published figure, not a run of ours."""
+
+
+def transfer_table(data: dict) -> str:
+    """Section 5: a policy trained on Unity, played greedily through the facade (``benchmarks/unity_policy.py``)."""
+    lines = ["| physics | mean score | episodes (20 arms each) | each episode's mean over the arms | commit |",
+             "|---|---|---|---|---|"]
+    for dynamics in reacher_env.DYNAMICS:
+        e = data.get(f"transfer/{dynamics}")
+        if e is None:
+            continue
+        default = " (the default)" if dynamics == reacher_env.DEFAULT_DYNAMICS else ""
+        lines.append(f"| `{dynamics}`{default} | {e['mean']:.2f} | {e['episodes']} | "
+                     f"{', '.join(f'{m:.2f}' for m in e['episode_means'])} | {e['commit'][:7]} |")
+    lines.append(f"| Unity (its training log's last ten episodes, with noise) | {UNITY_POLICY_LOG} | 10 | | |")
     return "\n".join(lines)
 
 
@@ -508,11 +529,12 @@ def tables(data: dict) -> dict[str, str]:
         "course_recipes": course_table(data),
         "diagnose": diagnose.summary_table(_diagnosed(data)),
         "choice": choice_table(data),
-        "control_seeds": paired_table(data, [CHOICE_CONTROL, CHOICE_DEFAULT_NOW, EVAL_BEFORE_1ARM]),
+        "control_seeds": paired_table(data, [CHOICE_CONTROL, CHOICE_CHEAPER, EVAL_CHEAPER_1ARM]),
         "algorithm": algorithm_text(),
         "profile": profile_table(data),
         "physics_rule": physics_rule_table(data),
         "random_play": random_play_table(data),
+        "transfer": transfer_table(data),
     }
 
 
@@ -760,8 +782,8 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
                 tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
-    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_BEFORE_1ARM),
-                     ("before_20arm", EVAL_BEFORE_20ARM), ("cheap04", U5B256_1ARM),
+    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_CHEAPER_1ARM),
+                     ("before_20arm", EVAL_SEEDS100_20ARM), ("cheap04", U5B256_1ARM),
                      ("default04", DEFAULT_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
         runs_of[tag] = _runs(data, row)
         made.update(row_figures(tag, runs_of[tag]))
@@ -791,12 +813,16 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     e = data[SPEED_KEY]
     ms = {r["what"].removeprefix("ms an update, "): r for r in e["rows"]}
     default = ms["default config (baseline: the baseline checkout)"]
+    floor = ms["default config (baseline: its matrix products alone, a floor)"]
     made.update(speed_commit=e["commit"][:7], speed_baseline=e["baseline"][:7], speed_machine=cpu_name(e["machine"]),
                 speed_ratio=f"{default['ratio']:.2f}", speed_ours=f"{default['ours']:.2f}",
                 speed_before=f"{default['baseline']:.2f}",
                 speed_ddpg_ratio=f"{ms['ddpg config (baseline: the baseline checkout)']['ratio']:.2f}",
                 speed_template_ratio=f"{ms[TEMPLATE_STYLE]['ratio']:.2f}",
-                speed_floor=f"{ms['default config (baseline: its matrix products alone, a floor)']['baseline']:.2f}")
+                speed_floor=f"{floor['baseline']:.2f}", speed_over_floor=f"{1 / floor['ratio']:.2f}",
+                speed_episode_1thread=f"{e['episode_seconds']['1']:.2f}",
+                speed_episode_2threads=f"{e['episode_seconds']['2']:.2f}",
+                **{f"speed_part_{k.split()[0]}": f"{v / 1e3:.2f}" for k, v in e["update_parts_us"].items()})
     h_before, h_after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
     made.update(harness_episodes=str(h_after["episodes"] // 2), harness_after=f"{h_after['episodes_per_hour']:.0f}",
                 harness_before=f"{h_before['episodes_per_hour']:.0f}",
@@ -907,7 +933,7 @@ def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
     plt.close(fig)
 
 
-PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, EVAL_BEFORE_1ARM],
+PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, EVAL_CHEAPER_1ARM],
                        "One arm: the default on evaluation and tuning seeds, and 5 updates of batch 256"),
          "seeds_20arm.png": ([EVAL_20ARM, FINAL_20ARM, SCHEDULE_20ARM],
                              "Twenty arms: the default on evaluation and tuning seeds, and one arm's schedule")}
@@ -951,7 +977,7 @@ def figures(data: dict) -> dict[str, str]:
         made[f"{tag}_template_touch"] = f"{policies['OU template 0.1']['any_reward']:.0%}"
         made[f"{tag}_controller"] = f"{policies['controller']['mean']:.2f}"
     made.update(public_random_min=f"{pub.min():.1f}", public_random_max1=f"{pub.max():.1f}")
-    on_unity = sorted(_runs(data, DEFAULT_UNITY_1ARM), key=lambda e: e["seed"])
+    on_unity = sorted(_runs(data, CHEAPER_UNITY_1ARM), key=lambda e: e["seed"])
     damped_runs = _runs(data, DEFAULT_1ARM)
     made.update(default_unity_solved=str(_solved(on_unity)), default_unity_runs=str(len(on_unity)),
                 default_unity_seeds=_seeds_text(on_unity), default_unity_budget=str(on_unity[0]["budget"]),
@@ -963,8 +989,8 @@ def figures(data: dict) -> dict[str, str]:
     made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
                 reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
                 max_step_reward=f"{R.MAX_STEP_REWARD:g}", max_episode_reward=f"{R.MAX_EPISODE_REWARD:g}",
-                episode_steps=str(R.MAX_EPISODE_STEPS), solved_window=str(agent.SOLVED_WINDOW),
-                solved_score=f"{agent.SOLVED_SCORE:g}")
+                episode_steps=str(R.MAX_EPISODE_STEPS), solved_window=str(training.SOLVED_WINDOW),
+                solved_score=f"{training.SOLVED_SCORE:g}")
     # The notebook's run: its baselines, its training and its weights.
     nb = data["notebook"]
     cfg, best = nb["config"], max(nb["selection"], key=lambda pair: pair[1])
@@ -1012,7 +1038,7 @@ def figures(data: dict) -> dict[str, str]:
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
-    now = _runs_so_far(data, CHOICE_DEFAULT_NOW)
+    now = _runs_so_far(data, CHOICE_CHEAPER)
     made.update(choice_default_runs=str(len(now)), choice_default_unsolved=str(len(now) - _solved(now)),
                 choice_default_at_most=str(len(CHOICE_SEEDS) - (len(now) - _solved(now))),
                 choice_seed_count=str(len(CHOICE_SEEDS)),

@@ -56,6 +56,7 @@ import torch
 import agent as A
 import reacher_env
 import results
+import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 VARIANTS: dict[str, dict] = {
@@ -290,9 +291,9 @@ def main() -> None:
     for seed in args.seeds:
         agent = template_agent(args.variant, seed)
         env = template_env(**probe, arms=arms)
-        result = A.train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
+        result = T.train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
         env.close()
-        trailing = A.trailing_means(result.scores)
+        trailing = T.trailing_means(result.scores)
         entry = results.run_entry(
             result, agent.config, seed=seed, arms=arms, budget=args.episodes, dynamics=args.dynamics,
             command=" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]),

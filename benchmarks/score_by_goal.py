@@ -21,6 +21,7 @@ import numpy as np
 import agent as A
 import reacher_env
 import results
+import training as T
 from model import Actor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -40,10 +41,10 @@ def main() -> None:
     actor = Actor(33, 4, seed=0, fc1_units=args.units[0], fc2_units=args.units[1])
     A.load_weights(actor, args.actor)
     envs = gym.make_vec(reacher_env.ENV_ID, num_envs=20, vectorization_mode="vector_entry_point")
-    scores = A.evaluate(envs, actor, args.episodes, args.seed)
+    scores = T.evaluate(envs, actor, args.episodes, args.seed)
     single = gym.make(reacher_env.ENV_ID)
     physics = single.unwrapped.physics
-    controller = A.evaluate(single, lambda s: reacher_env.jacobian_controller(physics), args.episodes, args.seed)
+    controller = T.evaluate(single, lambda s: reacher_env.jacobian_controller(physics), args.episodes, args.seed)
     # Arm i of the vector env played the episode of a single env reset with seed + i.
     speeds = np.array([single.reset(seed=args.seed + i)[0][32] for i in range(args.episodes)])
     print(f"{args.actor}: {args.episodes} greedy episodes from seed {args.seed}, mean {scores.mean():.2f}")

@@ -31,7 +31,8 @@ import numpy as np
 from records import SUMMARY_HEADER, aggregates, fmt, interval_text, load_entries, run_keys, summarise, summary_row
 
 import results  # at the start: an entry records the commit this process started on
-from agent import SOLVED_SCORE, SOLVED_WINDOW, atomic_write, trailing_means
+from agent import atomic_write
+from training import SOLVED_SCORE, SOLVED_WINDOW, trailing_means
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

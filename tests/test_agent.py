@@ -12,12 +12,18 @@ import torch
 
 import agent as A
 import reacher_env
+import training as T
 from model import Actor
 
 
 def DDPG(**fields) -> A.DDPGConfig:  # noqa: N802 (reads like the class it builds)
     """The "ddpg" preset (every addition off) with ``fields``: the mechanics under test, alone."""
     return A.DDPGConfig.for_arms(1, "ddpg", **fields)
+
+
+def one_batch(buffer: A.ReplayBuffer, batch_size: int, relabel=None, share: float = 0.0) -> A.Batch:
+    """One batch of (B, ·) tensors: ``sample_batches`` with one batch."""
+    return A.Batch(*(x[0] for x in buffer.sample_batches(1, batch_size, relabel, share)))
 
 
 def fill(buffer: A.ReplayBuffer, n: int, rng: np.random.Generator, arms: int = 10) -> None:
@@ -73,17 +79,17 @@ def test_buffer_sample_shapes_dtypes_and_seeding():
     bufs = [A.ReplayBuffer(33, 4, 1000, seed=7) for _ in range(2)]
     for buf in bufs:
         fill(buf, 500, np.random.default_rng(0))
-    s, a, r, s2, d = bufs[0].sample(64)
+    s, a, r, s2, d = one_batch(bufs[0], 64)
     assert s.shape == (64, 33) and a.shape == (64, 4) and r.shape == (64, 1)
     assert s2.shape == (64, 33) and d.shape == (64, 1)
     assert all(t.dtype == torch.float32 for t in (s, a, r, s2, d))
-    again = bufs[1].sample(64)
+    again = one_batch(bufs[1], 64)
     assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d), again, strict=True))
     other = A.ReplayBuffer(33, 4, 1000, seed=8)
     fill(other, 500, rng)
-    assert not torch.equal(other.sample(64)[0], s)
+    assert not torch.equal(one_batch(other, 64)[0], s)
     with pytest.raises(ValueError, match="empty"):
-        A.ReplayBuffer(33, 4, 10, seed=0).sample(1)
+        one_batch(A.ReplayBuffer(33, 4, 10, seed=0), 1)
 
 
 def test_buffer_relabels_a_share_of_each_sample_and_keeps_what_it_stores():
@@ -99,14 +105,14 @@ def test_buffer_relabels_a_share_of_each_sample_and_keeps_what_it_stores():
     for buf in bufs:
         fill(buf, 500, np.random.default_rng(0))
     stored = bufs[0]._table.copy()
-    s, a, r, s2, d = bufs[0].sample(64, relabel, share=0.25)
+    s, a, r, s2, d = one_batch(bufs[0], 64, relabel, share=0.25)
     assert calls == [16]
     assert torch.all(s[:16, 0] == -1) and torch.all(s2[:16, 0] == -2) and torch.all(r[:16] >= 5)
     assert not torch.any(s[16:, 0] == -1) and torch.all(r[16:] < 5)
     assert np.array_equal(bufs[0]._table, stored), "the stored transitions are untouched"
-    again = bufs[1].sample(64, relabel, share=0.25)
+    again = one_batch(bufs[1], 64, relabel, share=0.25)
     assert all(torch.equal(x, y) for x, y in zip((s, a, r, s2, d), again, strict=True))
-    bufs[1].sample(64, relabel, share=0.0)
+    one_batch(bufs[1], 64, relabel, share=0.0)
     assert calls == [16, 16], "share 0 relabels nothing"
 
 
@@ -115,7 +121,7 @@ def test_buffer_draws_a_learning_phase_in_one_go_as_single_draws_would():
     for buf in bufs:
         fill(buf, 700, np.random.default_rng(1))
     phase = bufs[0].sample_batches(5, 32)
-    singles = [bufs[1].sample(32) for _ in range(5)]
+    singles = [one_batch(bufs[1], 32) for _ in range(5)]
     assert phase.states.shape == (5, 32, 33) and phase.terminals.shape == (5, 32, 1)
     for batch, single in zip(zip(*phase, strict=True), singles, strict=True):
         assert all(torch.equal(x, y) for x, y in zip(batch, single, strict=True))
@@ -164,7 +170,7 @@ def test_default_config_learns_on_another_env_with_relabelling_off():
     env = gym.wrappers.RescaleAction(gym.make("Pendulum-v1", max_episode_steps=50), -1.0, 1.0)
     cfg = A.DDPGConfig(relabel_share=0.0, warmup=64, batch_size=32, actor_units=(16, 16), critic_units=(16, 16))
     agent = A.Agent(3, 1, cfg)
-    result = A.train(env, agent, n_episodes=3, checkpoint_dir=None, progress=False)
+    result = T.train(env, agent, n_episodes=3, checkpoint_dir=None, progress=False)
     assert len(result.scores) == 3 and agent.updates > 0
 
 
@@ -237,7 +243,7 @@ def test_presets_switch_off_every_addition_and_hold_the_reports_settings():
 def test_learn_lowers_critic_loss_on_fixed_batch():
     agent = A.Agent(33, 4, DDPG(lr_critic=1e-3, seed=0))
     fill(agent.memory, 1000, np.random.default_rng(0))
-    batch = agent.memory.sample(128)
+    batch = one_batch(agent.memory, 128)
     first, _ = agent.update(batch)
     for _ in range(50):
         last, _ = agent.update(batch)
@@ -307,7 +313,7 @@ def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
 
     moved = 0.0
     for n in range(1, 51):
-        batch = agent.memory.sample(128)
+        batch = one_batch(agent.memory, 128)
         agent.update(batch)
         ref.learn(batch)
         if n in (1, 50):
@@ -331,7 +337,7 @@ def test_saturation_penalty_brings_an_actor_at_its_bounds_back_inside_them():
         with torch.no_grad():
             agent.actor.fc3.bias.fill_(6.0)  # every action at about +1
         fill(agent.memory, 500, np.random.default_rng(0))
-        batch = agent.memory.sample(256)
+        batch = one_batch(agent.memory, 256)
         for _ in range(300):
             agent.update(batch)
         with torch.no_grad():
@@ -369,7 +375,7 @@ def test_td3_options_take_the_smaller_target_smooth_it_and_delay_the_actor():
     # Policy delay: the first update changes the critics only, the second the actor and all targets.
     agent = A.Agent(33, 4, cfg)
     fill(agent.memory, 200, np.random.default_rng(0))
-    batch = agent.memory.sample(32)
+    batch = one_batch(agent.memory, 32)
     actor0, target0 = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic_targets.state_dict())
     critic2_0 = copy.deepcopy(agent.critics.state_dict())
     _, actor_loss = agent.update(batch)
@@ -438,7 +444,7 @@ def test_terminal_cuts_bootstrap_truncation_does_not():
     # train() stores `terminated`, not `truncated`: the time limit never marks a terminal.
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=20)
     agent = A.Agent(33, 4, tiny_config())
-    A.train(env, agent, n_episodes=2, checkpoint_dir=None, progress=False)
+    T.train(env, agent, n_episodes=2, checkpoint_dir=None, progress=False)
     assert len(agent.memory) == 40 and not agent.memory.terminals.any()
 
 
@@ -472,7 +478,7 @@ def test_save_then_load_restores_every_learning_network(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.update(agent.memory.sample(64))
+        agent.update(one_batch(agent.memory, 64))
     for net, target in ((agent.actor, agent.actor_target), (agent.critics, agent.critic_targets)):
         target.load_state_dict(net.state_dict())  # the targets equal their networks, as load() leaves them
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
@@ -482,7 +488,7 @@ def test_save_then_load_restores_every_learning_network(tmp_path):
     # The loaded weights are the ones update() steps (loading copied them into the optimised tensors).
     before = copy.deepcopy(fresh.critics.state_dict())
     fill(fresh.memory, 200, np.random.default_rng(2))
-    fresh.update(fresh.memory.sample(64))
+    fresh.update(one_batch(fresh.memory, 64))
     assert not torch.equal(before["1.fc2.weight"], fresh.critics.state_dict()["1.fc2.weight"])
     one = A.Agent(33, 4, A.DDPGConfig(seed=0, relabel_share=0.0, twin_critics=False))
     with pytest.raises(ValueError, match=r"(?s)c.pth.*does not fit 1 Critic\(s\).*Unexpected key"):
@@ -495,7 +501,7 @@ def test_save_load_same_actions(tmp_path):
     agent.obs_stats.update(np.random.default_rng(1).normal(3, 2, size=(100, 33)))
     agent._sync_normaliser()
     for _ in range(5):
-        agent.update(agent.memory.sample(64))
+        agent.update(one_batch(agent.memory, 64))
     agent.save(tmp_path / "a.pth", tmp_path / "c.pth")
     fresh = A.Agent(33, 4, DDPG(seed=1))
     fresh.load(tmp_path / "a.pth", tmp_path / "c.pth")
@@ -549,19 +555,19 @@ def test_failed_save_keeps_old_file(tmp_path, monkeypatch):
 # --- solved and the loops ---------------------------------------------------------
 def test_trailing_means_average_the_last_window_and_fewer_at_first():
     scores = np.arange(1.0, 8.0)  # 1..7
-    assert np.allclose(A.trailing_means(scores, window=3), [1, 1.5, 2, 3, 4, 5, 6])
+    assert np.allclose(T.trailing_means(scores, window=3), [1, 1.5, 2, 3, 4, 5, 6])
     rng = np.random.default_rng(0)
     long = rng.uniform(0, 40, 500)
-    assert np.allclose(A.trailing_means(long), [long[max(0, i - 99):i + 1].mean() for i in range(500)])
+    assert np.allclose(T.trailing_means(long), [long[max(0, i - 99):i + 1].mean() for i in range(500)])
 
 
 def test_solved_at_definition():
-    assert A.solved_at([40.0] * 99) is None
-    assert A.solved_at([40.0] * 100) == 100
+    assert T.solved_at([40.0] * 99) is None
+    assert T.solved_at([40.0] * 100) == 100
     scores = [0.0] * 50 + [40.0] * 200
     # Trailing mean of episodes k-99..k is >= 30 first when 75 of the 100 are 40s: k = 125.
-    assert A.solved_at(scores) == 125
-    assert A.solved_at([29.0] * 300) is None
+    assert T.solved_at(scores) == 125
+    assert T.solved_at([29.0] * 300) is None
 
 
 def tiny_config(**kw) -> A.DDPGConfig:
@@ -577,7 +583,7 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     def run(d):
         env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
         agent = A.Agent(33, 4, tiny_config())
-        return A.train(env, agent, n_episodes=12, checkpoint_dir=d, progress=False), agent
+        return T.train(env, agent, n_episodes=12, checkpoint_dir=d, progress=False), agent
 
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
@@ -596,7 +602,7 @@ def test_train_short_run_writes_checkpoints_and_repeats(tmp_path):
     again = A.Agent(33, 4, tiny_config())
     save = again.save
     again.save = lambda *paths: (saved.append(copy.deepcopy(again.actor.state_dict())), save(*paths))
-    r3 = A.train(env, again, n_episodes=12, checkpoint_dir=tmp_path / "b", progress=False)
+    r3 = T.train(env, again, n_episodes=12, checkpoint_dir=tmp_path / "b", progress=False)
     assert r3.scores == r1.scores and saved
     fresh = Actor(33, 4, 0, 32, 32)
     A.load_weights(fresh, tmp_path / "b" / "checkpoint_actor.pth")
@@ -608,26 +614,26 @@ def test_train_keeps_the_best_greedy_policy_on_the_selection_env(tmp_path):
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=60)
     select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=60)
     agent = A.Agent(33, 4, tiny_config())
-    result = A.train(env, agent, n_episodes=7, checkpoint_dir=tmp_path, progress=False, select_env=select,
+    result = T.train(env, agent, n_episodes=7, checkpoint_dir=tmp_path, progress=False, select_env=select,
                      select_every=3, select_seed=123)
     assert [e for e, _ in result.selection] == [3, 6, 7]  # every 3 episodes, and the last
     best_episode, best_score = max(result.selection, key=lambda pair: pair[1])
     assert result.checkpoint_episode == best_episode
     saved = Actor(33, 4, 0, 32, 32)
     A.load_weights(saved, tmp_path / "checkpoint_actor.pth")
-    assert A.evaluate(select, saved, 3, seed=123).mean() == pytest.approx(best_score)
+    assert T.evaluate(select, saved, 3, seed=123).mean() == pytest.approx(best_score)
     with pytest.raises(ValueError, match="select_every"):
-        A.train(env, agent, 1, checkpoint_dir=None, progress=False, select_env=select, select_every=0)
+        T.train(env, agent, 1, checkpoint_dir=None, progress=False, select_env=select, select_every=0)
 
 
 def test_train_on_vector_env_stores_every_arm():
     envs = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=40)
     agent = A.Agent(33, 4, tiny_config(), num_arms=3)
-    result = A.train(envs, agent, n_episodes=3, checkpoint_dir=None, progress=False)
+    result = T.train(envs, agent, n_episodes=3, checkpoint_dir=None, progress=False)
     assert len(result.scores) == 3
     assert len(agent.memory) == 3 * 3 * 40
     with pytest.raises(ValueError, match="3 arm"):
-        A.train(envs, A.Agent(33, 4, tiny_config()), n_episodes=1, progress=False)
+        T.train(envs, A.Agent(33, 4, tiny_config()), n_episodes=1, progress=False)
 
 
 def test_many_arm_default_trains_saves_and_loads(tmp_path):
@@ -638,16 +644,18 @@ def test_many_arm_default_trains_saves_and_loads(tmp_path):
     assert cfg.twin_critics and cfg.policy_delay == 2 and cfg.relabel_share > 0
     agent = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
     select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=40)
-    result = A.train(envs, agent, n_episodes=2, checkpoint_dir=tmp_path, progress=False,
+    result = T.train(envs, agent, n_episodes=2, checkpoint_dir=tmp_path, progress=False,
                      select_env=select, select_every=1)
     assert result.checkpoint_episode in (1, 2)
     # Learning phases every 10 steps from step 30, when the buffer (3 rows a step) first holds warmup's 64.
     assert len(result.scores) == 2 and agent.updates == len(range(30, 81, 10)) * cfg.learn_updates
-    if result.checkpoint_episode == 2:  # the last weights were kept: the files hold the agent's networks now
-        loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
-        loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
-        for ours, saved in ((agent.actor, loaded.actor), *zip(agent.critics, loaded.critics, strict=True)):
-            assert all(torch.equal(v, saved.state_dict()[k]) for k, v in ours.state_dict().items())
+    # The files hold the weights that played the selection round best: loaded, they score that again.
+    loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+    loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
+    best_episode, best_score = max(result.selection, key=lambda pair: pair[1])
+    assert result.checkpoint_episode == best_episode
+    assert T.evaluate(select, loaded.actor, 3, seed=20_000).mean() == pytest.approx(best_score)
+    assert len(loaded.critics) == 2 and loaded.critics.state_dict().keys() == agent.critics.state_dict().keys()
 
 
 @pytest.mark.slow
@@ -664,20 +672,20 @@ def test_train_stops_cleanly_on_ctrl_c(tmp_path):
         original(*args)
 
     agent.step = interrupting_step
-    result = A.train(env, agent, n_episodes=100, checkpoint_dir=tmp_path, progress=False)
+    result = T.train(env, agent, n_episodes=100, checkpoint_dir=tmp_path, progress=False)
     assert result.interrupted and len(result.scores) == 12
     assert (tmp_path / "checkpoint_actor.pth").exists()
 
 
 def test_evaluate_single_and_vector_agree():
     actor = Actor(33, 4, seed=0)
-    single = A.evaluate(gym.make(reacher_env.ENV_ID, max_episode_steps=50), actor, n_episodes=4, seed=20)
-    vector = A.evaluate(reacher_env.ReacherVectorEnv(num_envs=4, max_episode_steps=50), actor,
+    single = T.evaluate(gym.make(reacher_env.ENV_ID, max_episode_steps=50), actor, n_episodes=4, seed=20)
+    vector = T.evaluate(reacher_env.ReacherVectorEnv(num_envs=4, max_episode_steps=50), actor,
                         n_episodes=4, seed=20)
     assert single.shape == (4,)
     np.testing.assert_allclose(single, vector, atol=1e-9)
     with pytest.raises(ValueError, match="multiple"):
-        A.evaluate(reacher_env.ReacherVectorEnv(num_envs=4), actor, n_episodes=6)
+        T.evaluate(reacher_env.ReacherVectorEnv(num_envs=4), actor, n_episodes=6)
 
 
 def test_evaluate_scores_a_policy_with_a_known_result():
@@ -685,7 +693,7 @@ def test_evaluate_scores_a_policy_with_a_known_result():
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=300)
     physics = env.unwrapped.physics
     controller = lambda s: reacher_env.jacobian_controller(physics)  # noqa: E731
-    scores = A.evaluate(env, controller, n_episodes=3, seed=7)
+    scores = T.evaluate(env, controller, n_episodes=3, seed=7)
     expected = []
     for i in range(3):  # the same episodes, summed by hand
         env.reset(seed=7 + i)
@@ -725,14 +733,14 @@ STILL = DDPG(warmup=10**9, buffer_size=1_000, batch_size=8, actor_units=(8, 8), 
 def test_train_stops_at_the_solving_episode_and_keeps_its_weights(tmp_path):
     pays = [0.0] * 20 + [40.0] * 200  # the trailing mean reaches 30 when 80 of the last 100 pay 40: episode 100
     agent = A.Agent(3, 2, STILL)
-    result = A.train(PayingEnv(pays), agent, n_episodes=200, checkpoint_dir=tmp_path, progress=False)
+    result = T.train(PayingEnv(pays), agent, n_episodes=200, checkpoint_dir=tmp_path, progress=False)
     assert result.solved_episode == 100 == len(result.scores) and result.means[-1] == pytest.approx(32.0)
     assert result.solved_time == result.wall_time and result.checkpoint_episode == 100
-    assert A.solved_at(result.scores[:99]) is None and (tmp_path / "checkpoint_actor.pth").exists()
-    never = A.train(PayingEnv([29.99] * 150), A.Agent(3, 2, STILL),
+    assert T.solved_at(result.scores[:99]) is None and (tmp_path / "checkpoint_actor.pth").exists()
+    never = T.train(PayingEnv([29.99] * 150), A.Agent(3, 2, STILL),
                     n_episodes=150, checkpoint_dir=None, progress=False)
     assert never.solved_episode is None and len(never.scores) == 150  # just short of the bar, never solved
-    on = A.train(PayingEnv(pays), A.Agent(3, 2, STILL),
+    on = T.train(PayingEnv(pays), A.Agent(3, 2, STILL),
                  n_episodes=120, checkpoint_dir=None, progress=False, stop_when_solved=False)
     assert on.solved_episode == 100 and len(on.scores) == 120
 
@@ -767,7 +775,7 @@ class StaggeredArms(gym.vector.VectorEnv):
 
 def test_rollout_counts_each_arm_until_its_own_end_and_passes_on_only_live_arms():
     seen = []
-    totals = A.rollout(StaggeredArms(3), lambda s: np.zeros((len(s), 1)), seed=0,
+    totals = T.rollout(StaggeredArms(3), lambda s: np.zeros((len(s), 1)), seed=0,
                        on_step=lambda s, a, r, s2, d: seen.append((s[:, 0].tolist(), r.tolist(), s2[:, 1].tolist())))
     assert totals.tolist() == [1.0, 2.0, 3.0]  # arm i pays for its i + 1 steps, none after its end
     assert [arms for arms, _, _ in seen] == [[0, 1, 2], [1, 2], [2]]  # an arm that ended is passed on no more
@@ -790,3 +798,14 @@ def test_step_gives_every_network_the_observations_running_statistics():
         np.testing.assert_allclose(net.obs_mean.numpy(), seen.mean(axis=0), rtol=1e-5, atol=1e-5)
         np.testing.assert_allclose(net.obs_std.numpy(), std, rtol=1e-5, atol=1e-6)
     assert agent.updates == 80 - 64 + 1 and agent.actor.obs_std[5].item() == pytest.approx(A.OBS_STD_FLOOR)
+
+
+def test_require_solved_passes_a_solved_run_and_says_why_another_failed():
+    solved = T.TrainResult(scores=[31.0] * 100, means=[31.0] * 100, solved_episode=100, wall_time=60.0)
+    solved.require_solved()
+    short = T.TrainResult(scores=[1.0, 3.0], means=[1.0, 2.0], wall_time=90.0, interrupted=True, checkpoint_episode=2)
+    with pytest.raises(KeyboardInterrupt, match=r"stopped after 2 episodes \(1.5 minutes\).*mean 2.00.*episode 2's"):
+        short.require_solved()
+    spent = T.TrainResult(scores=[20.0] * 300, means=[20.0] * 300, wall_time=600.0)
+    with pytest.raises(RuntimeError, match=r"budget ran out after 300 episodes .*mean 20.00, under the bar of 30"):
+        spent.require_solved()

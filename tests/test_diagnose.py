@@ -11,6 +11,7 @@ import pytest
 
 import agent as A
 import reacher_env
+import training as T
 
 
 def short_env(arms: int = 1, steps: int = 60) -> gym.Env | gym.vector.VectorEnv:
@@ -29,7 +30,7 @@ def small_agent(env, arms: int = 1, **overrides) -> A.Agent:
 def test_the_probe_changes_nothing_in_the_run(monkeypatch, arms):
     monkeypatch.setattr(diagnose, "FIXED_AFTER", 100)
     env = short_env(arms)
-    plain = A.train(env, small_agent(env, arms), 6, checkpoint_dir=None, progress=False)
+    plain = T.train(env, small_agent(env, arms), 6, checkpoint_dir=None, progress=False)
     env = short_env(arms)
     watched, probe = diagnose.diagnosed_train(env, small_agent(env, arms), 6, checkpoint_dir=None, progress=False)
     assert watched.scores == plain.scores

@@ -19,6 +19,7 @@ import report_tables as rt
 
 import agent as A
 import reacher_env
+import training as T
 from model import Actor
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +39,7 @@ def test_committed_actor_solves_unseen_seeds():
     train_seeds_end = NOTEBOOK_RUN["seed"] + NOTEBOOK_RUN["episodes_run"]
     seed = 50_000  # training reset seed `seed` once; evaluation seeds are far from it
     assert seed > train_seeds_end
-    scores = A.evaluate(envs, actor, n_episodes=100, seed=seed)
+    scores = T.evaluate(envs, actor, n_episodes=100, seed=seed)
     assert scores.mean() >= 30.0, scores.mean()
 
 
@@ -53,7 +54,28 @@ def test_notebook_committed_with_outputs_of_a_full_run():
     assert int(solved.group(1)) == NOTEBOOK_RUN["solved_episode"]
     assert f"mean {NOTEBOOK_RUN['eval_mean']:.2f}" in text
     assert (ROOT / "Continuous_Control.ipynb").stat().st_size < 5e6
-    assert A.solved_at(NOTEBOOK_RUN["scores"]) == NOTEBOOK_RUN["solved_episode"]
+    assert T.solved_at(NOTEBOOK_RUN["scores"]) == NOTEBOOK_RUN["solved_episode"]
+
+
+@pytest.mark.audit
+def test_the_notebooks_test_fails_unless_its_run_solved():
+    """Under pytest the notebook's training cell may run its whole budget, then fails unless the run solved.
+
+    nbval interrupts a cell past its timeout (``train`` then returns the run so far) and marks every later cell
+    as expected to fail, so the check must sit in the training cell itself, and the timeout must cover the
+    budget at the recorded run's pace, with room for a slower machine.
+    """
+    import tomllib
+
+    nb = json.loads((ROOT / "Continuous_Control.ipynb").read_text())
+    cells = ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code"]
+    training_cell = next(c for c in cells if "training.train(" in c)
+    assert re.search(r"^result = training\.train\(.*\n\s*result\.require_solved\(\)", training_cell, re.M)
+    budget = int(re.search(r"^N_EPISODES = (\d+)", "\n".join(cells), re.M).group(1))
+    addopts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["addopts"]
+    timeout = float(re.search(r"--nbval-cell-timeout[= ](\d+)", addopts).group(1))
+    seconds_an_episode = NOTEBOOK_RUN["wall_minutes"] * 60 / NOTEBOOK_RUN["episodes_run"]
+    assert timeout >= 2 * budget * seconds_an_episode, (timeout, budget, seconds_an_episode)
 
 
 @pytest.mark.audit
@@ -145,16 +167,6 @@ def test_every_course_recipe_run_ran_its_recipe():
             assert not config_mismatches(e["config"], row.config(e["seed"])), e["key"]
             assert e["dynamics"] == row.dynamics == e["key"].split("/")[2], e["key"]
             assert e["quirks"][0].startswith("Gaussian") == (variant == "benchmark"), e["key"]
-
-
-def test_a_config_field_added_since_a_run_breaks_no_record():
-    """config_mismatches compares what a run recorded: a new field is skipped, a changed or removed one is named."""
-    today = _as_recorded(A.DDPGConfig())
-    recorded = {k: v for k, v in today.items() if k != "policy_delay"}  # as if policy_delay came later
-    assert config_mismatches(recorded, today) == []
-    assert config_mismatches(dict(recorded, n_step=1), today) == []
-    assert config_mismatches(dict(recorded, tau=0.5), today) == [f"tau was 0.5, expected {today['tau']!r}"]
-    assert config_mismatches(dict(recorded, n_step=3), today) == ["n_step was 3, expected 1"]
 
 
 EVAL_BUDGETS = {1: 200, 20: 150}

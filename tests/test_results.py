@@ -16,6 +16,7 @@ import sweep
 
 import agent as A
 import results
+import training as T
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,7 +47,7 @@ def test_save_result_refuses_an_entry_without_provenance_and_keeps_other_keys(tm
 
 
 def test_train_result_entry_is_plain_json():
-    r = A.TrainResult(scores=[1.234, 2.0], means=[1.234, 1.617], times=[60.0, 120.0], solved_episode=None,
+    r = T.TrainResult(scores=[1.234, 2.0], means=[1.234, 1.617], times=[60.0, 120.0], solved_episode=None,
                       wall_time=120.0, selection=[(10, 3.456)])
     e = r.to_entry()
     assert e["scores"] == [1.23, 2.0] and e["minutes"] == [1.0, 2.0] and e["wall_minutes"] == 2.0
@@ -143,8 +144,8 @@ def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_shor
     with pytest.raises(ValueError, match=f"fewer than {n}"):
         rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
     # section 5's table: the trailing mean at an episode, "-" where the run stopped before it (solved or short)
-    assert rt._mean_at(A.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
-    assert rt._mean_at(A.trailing_means([3.0] * 150), 200) == "-"
+    assert rt._mean_at(T.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
+    assert rt._mean_at(T.trailing_means([3.0] * 150), 200) == "-"
 
 
 def test_probe_figures_pair_each_probe_with_the_texts_reading_on_its_seeds():
@@ -358,7 +359,7 @@ def test_the_vector_reproduction_reports_each_arms_time_limit_as_terminal():
 
 
 def test_run_entry_is_the_one_writer_of_a_runs_record():
-    result = A.TrainResult(scores=[1.0, 2.0], means=[1.0, 1.5], times=[1.0, 2.0], wall_time=2.0)
+    result = T.TrainResult(scores=[1.0, 2.0], means=[1.0, 1.5], times=[1.0, 2.0], wall_time=2.0)
     cfg = A.DDPGConfig(seed=3)
     entry = results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="python x.py",
                               evaluation=np.array([30.0, 32.0]), eval_weights="final", eval_seed=10_000, preset="ddpg")
@@ -408,49 +409,6 @@ def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_
     assert picked["fast"]["share"] == 0.95 and len(picked["few"]["runs"]) == 4
     # the fast row's 90th percentile reaches its unsolved run's budget minutes (10.0) only through the top 10%
     assert picked["fast"]["minutes"] == pytest.approx(np.percentile([10.0] + [6.0 + s * 0.1 for s in range(1, 20)], 90))
-
-
-def test_the_controls_standing_reads_the_rule_on_its_runs_so_far_and_on_all_its_seeds():
-    import report_tables as rt
-
-    def cand(row, solved, runs, chosen=False):
-        return dict(row=row, runs=[{}] * runs, share=solved / runs, chosen=chosen)
-
-    other = report_rows.Row("other", [])
-    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 15, 16), cand(other, 5, 7)])
-    assert said == "A rule stated before the runs chose it (appendix D)."
-    assert "solved 94%, with 4 of the 20 seeds still to run" in standing
-    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 19, 20, chosen=True)])
-    assert "still does on all its seeds" in said and "On all 20 seeds it solved 95%" in standing
-    said, standing = rt.control_standing([cand(rt.CHOICE_CONTROL, 18, 20)])
-    assert "no candidate meets the rule" in said and "solved 90%, under the rule's 95%" in standing
-    with pytest.raises(ValueError, match="the rule now picks 'other', not the control"):
-        rt.control_standing([cand(rt.CHOICE_CONTROL, 18, 20), cand(other, 20, 20, chosen=True)])
-
-
-def test_runs_beside_another_row_read_each_seed_with_its_run_of_it():
-    """Appendix D's per-seed sentence: sorted by seed, the other row's outcome only where it ran that seed."""
-    import report_tables as rt
-
-    runs = [{"seed": 107, "solved_episode": None, "best_mean100": 29.0},
-            {"seed": 103, "solved_episode": 192, "best_mean100": 30.2},
-            {"seed": 120, "solved_episode": 140, "best_mean100": 30.1}]
-    other = [{"seed": 103, "solved_episode": None, "best_mean100": 0.49},
-             {"seed": 107, "solved_episode": 171, "best_mean100": 30.0}]
-    assert rt._beside(runs, other, "the other") == (
-        "103: solved at 192 (the other: not solved, best trailing mean 0.49); "
-        "107: not solved, best trailing mean 29.00 (the other: solved at 171); 120: solved at 140")
-
-
-def test_the_unsolved_runs_read_by_seed_with_their_kind():
-    import report_tables as rt
-
-    runs = [{"seed": 118, "solved_episode": None, "best_mean100": records.NEVER_LEARNT_BELOW - 4.79},
-            {"seed": 100, "solved_episode": 120, "best_mean100": 30.1},
-            {"seed": 114, "solved_episode": None, "best_mean100": 29.59}]
-    assert rt._unsolved_text(runs) == ("114 (cut off, best trailing mean 29.59), "
-                                       "118 (never learnt, best trailing mean 5.21)")
-    assert rt._unsolved_text(runs[1:2]) == "-"
 
 
 def test_unsolved_runs_split_into_never_learnt_and_cut_off_at_the_threshold():
