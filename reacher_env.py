@@ -134,27 +134,40 @@ GOAL_ON_RGBA = (0.2, 0.95, 0.3, 0.8)
 
 @dataclasses.dataclass(frozen=True)
 class Dynamics:
-    """How the arm loses and bounds its speed, and where its mass lies: one entry of :data:`DYNAMICS`."""
+    """How the arm loses and bounds its speed, where its mass lies, how a tick steps it: one of :data:`DYNAMICS`."""
 
     joint_damping: float
     """Viscous damping at each hinge, torque per rad/s."""
     joint_armature: float
     """Rotor inertia added at each hinge."""
     angular_drag: float
-    """Unity's ``angularDrag``, 1/s: after each tick, every hinge speed times ``1 - drag * tick``."""
+    """Unity's ``angularDrag``, 1/s: each tick, every angular velocity times ``1 - drag * tick`` (``"euler"``:
+    the hinge speeds after the tick; ``"physx"``: each segment's free angular velocity, before the joints)."""
     speed_bound: str
-    """``"hinge"``: each hinge speed clamped to MAX_JOINT_SPEED; ``"body"``: each segment's world angular speed."""
+    """``"hinge"``: each hinge speed clamped to MAX_JOINT_SPEED; ``"body"``: each segment's world angular speed
+    (``"physx"``: its free angular velocity, before the joints, as PhysX 3.4 clamps it)."""
     hand_in_mass: bool
     """The hand sphere shares the lower segment's mass of 1 with its capsule, by volume (Unity's collider mass)."""
+    stepping: str = "euler"
+    """How a tick advances the arm: ``"euler"``, MuJoCo's Euler step in joint space, then the drag and the speed
+    bound on its result; ``"physx"``, PhysX 3.4's tick (:meth:`ArmPhysics.physx_velocities`): each segment's free
+    velocity (gravity, torque, drag, the clamp), projected onto the joints, then the positions integrated."""
 
+
+STEPPINGS = ("euler", "physx")
+"""The values of :attr:`Dynamics.stepping`."""
 
 DYNAMICS: dict[str, Dynamics] = {
     "damped": Dynamics(JOINT_DAMPING, JOINT_ARMATURE, 0.0, "hinge", False),
     "unity": Dynamics(0.0, 0.0, ANGULAR_DRAG, "body", True),
+    "physx": Dynamics(0.0, 0.0, ANGULAR_DRAG, "body", True, "physx"),
 }
 """The env's ``dynamics`` choices: ``"damped"`` (the default: damped hinges, chosen so that random play
-scores as little as the original's) and ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
-drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass)."""
+scores as little as the original's), ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
+drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass, on MuJoCo's
+Euler step) and ``"physx"`` (the same prefab stepped as PhysX 3.4 steps it: the drag and the bound of 7
+act on each segment's free velocity before the joints make it consistent, so a torque along a tilted
+segment's axis brakes its swing; see :meth:`ArmPhysics.physx_velocities`)."""
 DEFAULT_DYNAMICS = "damped"
 """The envs' default ``dynamics``."""
 
@@ -162,12 +175,15 @@ DEFAULT_DYNAMICS = "damped"
 def make_dynamics(spec: str) -> Dynamics:
     """The :class:`Dynamics` that ``spec`` names: a key of :data:`DYNAMICS`, or a key with fields changed.
 
-    A probe between the two names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
+    A probe between the entries names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
     ``"unity:joint_damping=5,joint_armature=1"`` (numbers for the numeric fields, ``hinge``/``body`` for
-    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``); every env's ``dynamics`` argument takes such a spec.
+    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``, ``euler``/``physx`` for ``stepping``); every env's
+    ``dynamics`` argument takes such a spec. PhysX's tick has no hinges of its own to damp or load, and
+    bounds bodies: with ``stepping`` ``"physx"``, the joint damping and armature must be 0 and the bound
+    ``"body"``.
 
     Raises:
-        ValueError: an unknown key or field, or a value of the wrong kind.
+        ValueError: an unknown key or field, a value of the wrong kind, or a physx stepping with hinge terms.
     """
     if not isinstance(spec, str):
         raise ValueError(f"dynamics must be a string, one of {sorted(DYNAMICS)} or e.g. 'damped:joint_damping=40', "
@@ -187,6 +203,10 @@ def make_dynamics(spec: str) -> Dynamics:
                 if text not in ("hinge", "body"):
                     raise ValueError
                 values[name] = text
+            elif name == "stepping":
+                if text not in STEPPINGS:
+                    raise ValueError
+                values[name] = text
             elif name == "hand_in_mass":
                 values[name] = {"0": False, "1": True}[text]
             else:
@@ -195,8 +215,12 @@ def make_dynamics(spec: str) -> Dynamics:
                     raise ValueError
         except (KeyError, ValueError):
             raise ValueError(f"dynamics {spec!r}: bad value {text!r} for {name} (numbers >= 0; speed_bound: "
-                             "hinge or body; hand_in_mass: 0 or 1)") from None
-    return dataclasses.replace(DYNAMICS[base], **values)
+                             "hinge or body; hand_in_mass: 0 or 1; stepping: euler or physx)") from None
+    made = dataclasses.replace(DYNAMICS[base], **values)
+    if made.stepping == "physx" and (made.joint_damping or made.joint_armature or made.speed_bound != "body"):
+        raise ValueError(f"dynamics {spec!r}: PhysX's tick (stepping=physx) bounds bodies and has no hinge damping "
+                         "or armature: it needs joint_damping=0, joint_armature=0 and speed_bound=body")
+    return made
 
 
 class ObsField(NamedTuple):
@@ -228,6 +252,8 @@ OBS = {f.name: slice(f.start, f.stop) for f in OBS_LAYOUT}
 
 _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
+_CARRIES = np.array([[1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])
+"""(segment, hinge): 1 where the hinge moves the segment (the shoulder's move both, the elbow's the lower only)."""
 
 
 def touch_distance(goal_size: float = GOAL_SIZE) -> float:
@@ -443,6 +469,13 @@ class ArmPhysics:
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
         self._goal_geom = ids(mujoco.mjtObj.mjOBJ_GEOM, "goal_geom")
+        # PhysX's tick (stepping "physx") reads each arm's four hinges and two segments: (N, 4) joint ids, in
+        # the order of the arm's dofs, and (N, 2) body ids; the segments' masses (N, 2) and principal moments (N, 2, 3).
+        self._hinges = np.stack([ids(joint, j) for j in ("shoulder_x", "shoulder_y", "elbow_x", "elbow_y")], axis=1)
+        assert np.array_equal(m.jnt_dofadr[self._hinges].ravel(), np.arange(self._arm_dofs.start, self._arm_dofs.stop))
+        self._segment_bodies = torque_rows
+        self._segment_mass = m.body_mass[torque_rows]
+        self._segment_inertia = m.body_inertia[torque_rows]
         self._renderer: MujocoRenderer | None = None
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
@@ -497,11 +530,17 @@ class ArmPhysics:
         observation sensors up to date at the end. Whoever writes the state
         directly (as :meth:`reset` does) must call :meth:`forward` afterwards.
 
-        As PhysX damps and clamps a body's angular velocity after each tick,
-        the speeds are bounded here after each tick (:meth:`bound_speeds`).
-        Without a bound, the velocity-product (Coriolis) forces that the
-        integrator treats explicitly make the arm blow up under bang-bang
+        With ``stepping`` ``"euler"``, the speeds are bounded after each tick
+        (:meth:`bound_speeds`), where Unity's engine bounds them before the
+        joints act. Without a bound, the velocity-product (Coriolis) forces that
+        the integrator treats explicitly make the arm blow up under bang-bang
         torques at this tick.
+
+        With ``stepping`` ``"physx"``, a tick is PhysX 3.4's instead: the new
+        hinge speeds are :meth:`physx_velocities` at the old state, the
+        positions (the goals' turntables too) are integrated with them
+        (``mj_integratePos``), and no bound follows: PhysX clamps only before
+        its solve.
 
         Args:
             ticks: Number of physics ticks.
@@ -513,15 +552,85 @@ class ArmPhysics:
         """
         m, d, gap = self.model, self.data, self._gap
         integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
+        physx = self.dynamics.stepping == "physx"
         gaps = np.empty((ticks, self.num_arms))
         for k in range(ticks):
-            integrate(m, d)
-            self.bound_speeds()
+            if physx:
+                self._arm_qvel[:] = self.physx_velocities().ravel()
+                mujoco.mj_integratePos(m, d.qpos, d.qvel, TICK)
+                d.time += TICK
+            else:
+                integrate(m, d)
+                self.bound_speeds()
             if before_tick is not None:
                 before_tick()
             evaluate(m, d)
             gaps[k] = gap
         return (gaps < 0.0).sum(axis=0)
+
+    def segment_jacobians(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's Jacobians at its centre of mass, over its arm's four hinges, at the evaluated state.
+
+        Column k of a body's Jacobian is hinge k's contribution per rad/s: ``axis_k x (com - anchor_k)`` to its
+        centre of mass's velocity, ``axis_k`` to its angular velocity, in world axes; the upper segment's elbow
+        columns are 0. They equal MuJoCo's ``mj_jacBodyCom`` on the arm's dofs (``tests/test_physx.py``).
+
+        Returns:
+            The translational and the rotational Jacobians, each (N, 2, 4, 3): arm, segment (upper, lower),
+            hinge (shoulder x, shoulder y, elbow x, elbow y), world axis. Lengths per radian, and 1.
+        """
+        d = self.data
+        axis, anchor = d.xaxis[self._hinges], d.xanchor[self._hinges]  # (N, 4, 3) each
+        com = d.xipos[self._segment_bodies]  # (N, 2, 3)
+        rot = np.broadcast_to(axis[:, None], (self.num_arms, 2, 4, 3)) * _CARRIES[:, :, None]
+        lin = np.cross(rot, com[:, :, None, :] - anchor[:, None, :, :])
+        return lin, rot
+
+    def physx_velocities(self) -> np.ndarray:
+        """The hinge speeds (N, 4), rad/s, that PhysX 3.4's tick gives from the evaluated state and the held torques.
+
+        For each segment of mass ``m`` and world inertia ``I_w`` (its colliders', as Unity derives them, the
+        hand's sphere in the lower segment's when ``hand_in_mass``), with centre-of-mass velocity ``v``, angular
+        velocity ``w`` and applied world torque ``tau``, PhysX first forms the free velocity (its
+        ``bodyCoreComputeUnconstrainedVelocity``, before any joint acts)::
+
+            v' = v + g dt,    w' = clamp_7((w + dt I_w^-1 tau) (1 - drag dt)),
+
+        where ``clamp_7`` scales the whole vector down to norm MAX_JOINT_SPEED when it is longer. Then its
+        joints' velocity solve makes the velocities consistent; converged, that is the projection of the free
+        velocities onto the hinges' in the bodies' mass metric::
+
+            qdot = M(q)^-1 sum_i J_i^T diag(m_i, I_w,i) (v'_i, w'_i),   M(q) = sum_i J_i^T diag(m_i, I_w,i) J_i,
+
+        with ``J_i`` segment i's Jacobian at its centre of mass (:meth:`segment_jacobians`); ``M`` is the
+        arm's joint-space mass matrix with no armature. A torque along a tilted segment's axis, which has
+        little inertia (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp then
+        shrinks its swing with its spin, and the projection removes the spin the joint forbids. The
+        projection never adds kinetic energy to the free velocities.
+
+        What still differs from PhysX: it runs 12 Gauss-Seidel iterations of its solve, not this exact
+        projection, with a position bias that corrects the joints' drift (here the hinges cannot drift); and
+        the lower segment and hand can strike the pivot there.
+        """
+        d, dyn, n = self.data, self.dynamics, self.num_arms
+        lin, rot = self.segment_jacobians()  # (N, 2, 4, 3)
+        qvel = self._arm_qvel.reshape(n, 4)
+        v = np.einsum("nbkc,nk->nbc", lin, qvel)
+        w = np.einsum("nbkc,nk->nbc", rot, qvel)
+        frame = d.ximat[self._segment_bodies].reshape(n, 2, 3, 3)  # principal axes in world axes (columns)
+        # I_w = R diag(I) R^T, and its inverse R diag(1 / I) R^T
+        inertia = np.einsum("nbij,nbj,nbkj->nbik", frame, self._segment_inertia, frame)
+        inverse = np.einsum("nbij,nbj,nbkj->nbik", frame, 1.0 / self._segment_inertia, frame)
+        torque = d.xfrc_applied[self._segment_bodies, 3:]  # (N, 2, 3)
+        w = (w + TICK * np.einsum("nbij,nbj->nbi", inverse, torque)) * max(0.0, 1.0 - dyn.angular_drag * TICK)
+        speed = np.sqrt((w * w).sum(axis=2, keepdims=True))
+        w *= np.minimum(1.0, MAX_JOINT_SPEED / np.maximum(speed, MAX_JOINT_SPEED))
+        v = v + TICK * self.model.opt.gravity
+        mass = self._segment_mass[:, :, None]  # (N, 2, 1)
+        momentum = np.einsum("nbkc,nbc->nk", lin, mass * v) + np.einsum("nbkc,nbcd,nbd->nk", rot, inertia, w)
+        matrix = np.einsum("nbkc,nbjc->nkj", lin * mass[..., None], lin) \
+            + np.einsum("nbkc,nbcd,nbjd->nkj", rot, inertia, rot)
+        return np.linalg.solve(matrix, momentum[..., None])[..., 0]
 
     def bound_speeds(self) -> None:
         """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).
