@@ -476,6 +476,9 @@ class ArmPhysics:
         self._segment_bodies = torque_rows
         self._segment_mass = m.body_mass[torque_rows]
         self._segment_inertia = m.body_inertia[torque_rows]
+        # The segments' velocities as PhysX's last solve left them, (N, 2, 3) linear and angular; None after
+        # the state was written and evaluated (forward), when the hinge speeds give them.
+        self._carried: tuple[np.ndarray, np.ndarray] | None = None
         self._renderer: MujocoRenderer | None = None
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
@@ -540,7 +543,8 @@ class ArmPhysics:
         hinge speeds are :meth:`physx_velocities` at the old state, the
         positions (the goals' turntables too) are integrated with them
         (``mj_integratePos``), and no bound follows: PhysX clamps only before
-        its solve.
+        its solve. The segments' solved velocities are kept for the next tick,
+        as PhysX keeps each body's.
 
         Args:
             ticks: Number of physics ticks.
@@ -556,7 +560,8 @@ class ArmPhysics:
         gaps = np.empty((ticks, self.num_arms))
         for k in range(ticks):
             if physx:
-                self._arm_qvel[:] = self.physx_velocities().ravel()
+                qvel, self._carried = self.physx_velocities()
+                self._arm_qvel[:] = qvel.ravel()
                 mujoco.mj_integratePos(m, d.qpos, d.qvel, TICK)
                 d.time += TICK
             else:
@@ -586,13 +591,29 @@ class ArmPhysics:
         lin = np.cross(rot, com[:, :, None, :] - anchor[:, None, :, :])
         return lin, rot
 
-    def physx_velocities(self) -> np.ndarray:
-        """The hinge speeds (N, 4), rad/s, that PhysX 3.4's tick gives from the evaluated state and the held torques.
+    def segment_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's centre-of-mass velocity and angular velocity, as PhysX's tick starts from them.
+
+        PhysX keeps each body's velocity from one tick to the next: what its last solve left, consistent
+        with the joints as they stood at that tick's start. So these are the last tick's solved velocities;
+        after :meth:`forward` (a reset, or a state written directly), the hinge speeds' at the evaluated state.
+
+        Returns:
+            Linear (length/s) and angular (rad/s) velocities, each (N, 2, 3): arm, segment, world axis.
+        """
+        if self._carried is not None:
+            return self._carried
+        lin, rot = self.segment_jacobians()
+        qvel = self._arm_qvel.reshape(self.num_arms, 4)
+        return np.einsum("nbkc,nk->nbc", lin, qvel), np.einsum("nbkc,nk->nbc", rot, qvel)
+
+    def physx_velocities(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The hinge speeds that PhysX 3.4's tick gives from the evaluated state and the held torques.
 
         For each segment of mass ``m`` and world inertia ``I_w`` (its colliders', as Unity derives them, the
-        hand's sphere in the lower segment's when ``hand_in_mass``), with centre-of-mass velocity ``v``, angular
-        velocity ``w`` and applied world torque ``tau``, PhysX first forms the free velocity (its
-        ``bodyCoreComputeUnconstrainedVelocity``, before any joint acts)::
+        hand's sphere in the lower segment's when ``hand_in_mass``), with velocity ``v`` at its centre of mass,
+        angular velocity ``w`` (:meth:`segment_velocities`) and applied world torque ``tau``, PhysX first forms
+        the free velocity (its ``bodyCoreComputeUnconstrainedVelocity``, before any joint acts)::
 
             v' = v + g dt,    w' = clamp_7((w + dt I_w^-1 tau) (1 - drag dt)),
 
@@ -602,21 +623,24 @@ class ArmPhysics:
 
             qdot = M(q)^-1 sum_i J_i^T diag(m_i, I_w,i) (v'_i, w'_i),   M(q) = sum_i J_i^T diag(m_i, I_w,i) J_i,
 
-        with ``J_i`` segment i's Jacobian at its centre of mass (:meth:`segment_jacobians`); ``M`` is the
-        arm's joint-space mass matrix with no armature. A torque along a tilted segment's axis, which has
-        little inertia (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp then
-        shrinks its swing with its spin, and the projection removes the spin the joint forbids. The
-        projection never adds kinetic energy to the free velocities.
+        with ``J_i`` segment i's Jacobian at its centre of mass at this tick's start (:meth:`segment_jacobians`);
+        ``M`` is the arm's joint-space mass matrix with no armature. A torque along a tilted segment's axis,
+        which has little inertia (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp
+        then shrinks its swing with its spin, and the projection removes the spin that the joint forbids. The
+        projection never adds kinetic energy to the free velocities; projecting the last tick's velocities onto
+        this tick's hinges is what carries the velocity-product (centripetal) terms.
 
         What still differs from PhysX: it runs 12 Gauss-Seidel iterations of its solve, not this exact
         projection, with a position bias that corrects the joints' drift (here the hinges cannot drift); and
         the lower segment and hand can strike the pivot there.
+
+        Returns:
+            The hinge speeds (N, 4), rad/s, and the segments' solved velocities (linear, angular; each
+            (N, 2, 3)), which the next tick starts from.
         """
         d, dyn, n = self.data, self.dynamics, self.num_arms
+        v, w = self.segment_velocities()
         lin, rot = self.segment_jacobians()  # (N, 2, 4, 3)
-        qvel = self._arm_qvel.reshape(n, 4)
-        v = np.einsum("nbkc,nk->nbc", lin, qvel)
-        w = np.einsum("nbkc,nk->nbc", rot, qvel)
         frame = d.ximat[self._segment_bodies].reshape(n, 2, 3, 3)  # principal axes in world axes (columns)
         # I_w = R diag(I) R^T, and its inverse R diag(1 / I) R^T
         inertia = np.einsum("nbij,nbj,nbkj->nbik", frame, self._segment_inertia, frame)
@@ -624,13 +648,14 @@ class ArmPhysics:
         torque = d.xfrc_applied[self._segment_bodies, 3:]  # (N, 2, 3)
         w = (w + TICK * np.einsum("nbij,nbj->nbi", inverse, torque)) * max(0.0, 1.0 - dyn.angular_drag * TICK)
         speed = np.sqrt((w * w).sum(axis=2, keepdims=True))
-        w *= np.minimum(1.0, MAX_JOINT_SPEED / np.maximum(speed, MAX_JOINT_SPEED))
+        w = w * (MAX_JOINT_SPEED / np.maximum(speed, MAX_JOINT_SPEED))
         v = v + TICK * self.model.opt.gravity
         mass = self._segment_mass[:, :, None]  # (N, 2, 1)
         momentum = np.einsum("nbkc,nbc->nk", lin, mass * v) + np.einsum("nbkc,nbcd,nbd->nk", rot, inertia, w)
         matrix = np.einsum("nbkc,nbjc->nkj", lin * mass[..., None], lin) \
             + np.einsum("nbkc,nbcd,nbjd->nkj", rot, inertia, rot)
-        return np.linalg.solve(matrix, momentum[..., None])[..., 0]
+        qvel = np.linalg.solve(matrix, momentum[..., None])[..., 0]
+        return qvel, (np.einsum("nbkc,nk->nbc", lin, qvel), np.einsum("nbkc,nk->nbc", rot, qvel))
 
     def bound_speeds(self) -> None:
         """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).
@@ -669,8 +694,12 @@ class ArmPhysics:
             w[over, 2:] *= ((-b + np.sqrt(b * b - a * c)) / a)[:, None]
 
     def forward(self) -> None:
-        """Evaluate the model at the current state (positions, velocities, sensors)."""
+        """Evaluate the model at the current state (positions, velocities, sensors).
+
+        PhysX's tick then takes the segments' velocities from the hinge speeds (:meth:`segment_velocities`).
+        """
         mujoco.mj_forward(self.model, self.data)
+        self._carried = None
 
     def show(self, render_mode: str | None, height: int, width: int) -> np.ndarray | None:
         """What an env's ``render()`` returns: a frame for ``"rgb_array"``; for ``"human"``, the window updated.
@@ -760,7 +789,7 @@ class ReacherTask:
         gravity: Acceleration along world z, units/s^2.
         max_episode_steps: Env steps until the episode is truncated; None: never
             (a single env leaves its limit to Gymnasium's ``TimeLimit``).
-        dynamics: A key of :data:`DYNAMICS`, ``"damped"`` or ``"unity"``, or a probe between them
+        dynamics: A key of :data:`DYNAMICS` (``"damped"``, ``"unity"``, ``"physx"``), or a probe between them
             (:func:`make_dynamics`).
     """
 
@@ -1048,13 +1077,19 @@ UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
     ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)", "the hand relative to the shoulder"),
     ("velocities observed", "each body's centre of mass", "each segment's centre (with the hand in its mass, "
      "the lower segment's centre of mass lies toward the hand)"),
-    ("speed bound", f"angular drag {ANGULAR_DRAG:g}, each body's angular speed at most {MAX_JOINT_SPEED:g} rad/s",
+    ("speed bound", f"angular drag {ANGULAR_DRAG:g}, each body's angular speed at most {MAX_JOINT_SPEED:g} rad/s, "
+     "both on its free velocity, before the joints act",
      f"hinge damping {JOINT_DAMPING:g}, armature {JOINT_ARMATURE:g}, each hinge's speed at most "
-     f"{MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: as Unity"),
+     f"{MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: Unity's drag and bound, after the step; "
+     "`dynamics=\"physx\"`: as Unity"),
     ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
-     "none; `dynamics=\"unity\"`: as Unity"),
+     "none; `dynamics=\"unity\"` and `\"physx\"`: as Unity"),
     ("joints", "PhysX joints with twist locked", "two hinges per segment (x, then y)"),
-    ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {TICK:g} s tick"),
+    ("integrator", "PhysX 3.4: free velocities (gravity, torque, drag, the clamp), then 12 Gauss-Seidel iterations "
+     "of the joints' velocity solve with a position bias, then the poses integrated",
+     f"MuJoCo's Euler (damping implicit) at the same {TICK:g} s tick; `dynamics=\"physx\"`: PhysX's tick, "
+     "its solve converged (the exact projection of the free velocities onto the hinges), the hinges integrated "
+     "(they cannot drift)"),
     ("contact", "the lower segment and hand can strike the pivot; neighbouring arms of the 20-arm build, 20 apart, "
      "can touch", f"none (the arms are {ARM_SPACING:g} apart)"),
     ("goal motion", "a script moves it every tick", "it rides a frictionless turntable spun at the drawn speed"),
@@ -1213,10 +1248,12 @@ class ReacherEnv(_ArmsEnv, gym.Env):
     - ``deviation_freq``: wobbles per revolution (default 0).
     - ``gravity``: acceleration along world z in units/s^2 (default -9.81).
     - ``dynamics``: ``"damped"`` (default: hinge damping 20, armature 1, each
-      hinge's speed at most 7 rad/s) or ``"unity"`` (the ML-Agents 0.4
+      hinge's speed at most 7 rad/s), ``"unity"`` (the ML-Agents 0.4
       prefab's: no joint damping, angular drag 0.05, each segment's world
       angular speed at most 7 rad/s, the hand's sphere in the lower segment's
-      mass); see :data:`DYNAMICS`.
+      mass) or ``"physx"`` (the same prefab on PhysX 3.4's tick: the drag and
+      the bound act on each segment's free velocity, before the joints; see
+      :meth:`ArmPhysics.physx_velocities`); see :data:`DYNAMICS`.
     - ``render_mode``: None, ``"rgb_array"`` (frames from a camera that frames
       the arm and its goal's circle; headless through EGL) or ``"human"`` (a
       live window, MuJoCo's viewer; needs a display).

@@ -275,7 +275,7 @@ def test_bad_actions():
 
 @pytest.mark.parametrize("kwargs", [dict(goal_size=-1), dict(goal_size=0), dict(goal_speed=-1),
                                     dict(gravity=float("nan")), dict(deviation=-0.5),
-                                    dict(render_mode="window"), dict(dynamics="physx")])
+                                    dict(render_mode="window"), dict(dynamics="bullet")])
 def test_bad_options(kwargs):
     with pytest.raises(ValueError):
         R.ReacherEnv(**kwargs)
