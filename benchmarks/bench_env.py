@@ -3,7 +3,8 @@
 Prints steps per second of the single env (through ``gym.make``, wrappers and
 all, like Reacher-v5), arm-steps per second of the 20-arm vector env, and the
 ratios against Reacher-v5. Targets: single >= 1.5x, vector >= 5x per arm-step.
-Beside them: the single env on Unity's dynamics, against the damped one.
+Beside them: the single env on Unity's dynamics and on PhysX's tick (``dynamics="physx"``), and the 20-arm
+vector env on PhysX's tick, each against the damped one.
 Records its figures in results.json under ``speed/env``.
 
     python benchmarks/bench_env.py [--steps 20000] [--repeats 10]
@@ -53,8 +54,11 @@ def main() -> None:
         "v5": (gym.make("Reacher-v5"), args.steps),
         "single": (gym.make(reacher_env.ENV_ID), args.steps),
         "single_unity": (gym.make(reacher_env.ENV_ID, dynamics="unity"), args.steps),
+        "single_physx": (gym.make(reacher_env.ENV_ID, dynamics="physx"), args.steps),
         "vec": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point"),
                 max(args.steps // args.arms, 200)),
+        "vec_physx": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point",
+                                   dynamics="physx"), max(args.steps // args.arms, 200)),
     }
     rng = np.random.default_rng(0)
     actions = {name: rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
@@ -71,12 +75,20 @@ def main() -> None:
     print(f"{args.arms}-arm vector env             {vec:10,.0f} arm-steps/s ratio {vec / v5:5.2f}x (target 5x)")
     unity = best["single_unity"]
     print(f"one arm, Unity's dynamics        {unity:10,.0f} steps/s   ratio {unity / single:5.2f}x of the damped arm")
+    physx, vec_physx = best["single_physx"], best["vec_physx"] * args.arms
+    print(f"one arm, PhysX's tick            {physx:10,.0f} steps/s   ratio {physx / single:5.2f}x of the damped arm")
+    print(f"{args.arms} arms, PhysX's tick           {vec_physx:10,.0f} arm-steps/s ratio {vec_physx / vec:5.2f}x "
+          "of the damped arms")
     rows = [{"what": "one arm, steps/s (baseline: Reacher-v5)", "ours": round(single), "baseline": round(v5),
              "ratio": round(single / v5, 2)},
             {"what": f"{args.arms} arms, arm-steps/s (baseline: Reacher-v5)", "ours": round(vec),
              "baseline": round(v5), "ratio": round(vec / v5, 2)},
             {"what": "one arm on Unity's dynamics, steps/s (baseline: the damped arm)", "ours": round(unity),
-             "baseline": round(single), "ratio": round(unity / single, 2)}]
+             "baseline": round(single), "ratio": round(unity / single, 2)},
+            {"what": "one arm on PhysX's tick, steps/s (baseline: the damped arm)", "ours": round(physx),
+             "baseline": round(single), "ratio": round(physx / single, 2)},
+            {"what": f"{args.arms} arms on PhysX's tick, arm-steps/s (baseline: the damped arms)",
+             "ours": round(vec_physx), "baseline": round(vec), "ratio": round(vec_physx / vec, 2)}]
     results.save_result(args.results, "speed/env", {"rows": rows, "steps": args.steps, "repeats": args.repeats,
                                                     **results.provenance()})
 

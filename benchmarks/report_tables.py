@@ -205,7 +205,7 @@ def random_play_table(data: dict) -> str:
     """Section 5: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
     lines = ["| random play | episodes | mean | median | 90th percentile | max | P(ten as low as the public) "
              "| P(ten as high) | fits |", "|---" * 9 + "|"]
-    for dynamics in reacher_env.DYNAMICS:
+    for dynamics in (d for d in reacher_env.DYNAMICS if f"random_play/{d}" in data):  # those random_play.py ran on
         e = data[f"random_play/{dynamics}"]
         s, fit = np.asarray(e["scores"]), e["fit"]["1"]
         lines.append(f"| {dynamics} | {len(s)} | {s.mean():.2f} | {np.median(s):.2f} | {np.percentile(s, 90):.2f} "
@@ -927,7 +927,7 @@ def figures(data: dict) -> dict[str, str]:
     """Every figure that a sentence of Report.md quotes, by name, as the sentence shows it."""
     import reacher_env as R
 
-    random = {d: data[f"random_play/{d}"] for d in reacher_env.DYNAMICS}
+    random = {d: data[f"random_play/{d}"] for d in reacher_env.DYNAMICS if f"random_play/{d}" in data}
     pub = np.asarray(PUBLIC_RANDOM)
     made = {"public_random_median": f"{np.median(pub):.2f}", "public_random_max": f"{pub.max():.2f}",
             "fit_level": f"{FIT_LEVEL:g}"}

@@ -216,7 +216,9 @@ def test_unity_dynamics_bounds_each_segment_at_7_rad_s():
 @pytest.mark.parametrize("dynamics", sorted(R.DYNAMICS))
 def test_free_spin_decays_by_the_dynamics_drag(dynamics):
     """The straight arm spinning about the shoulder's x axis, with no gravity and no torque, is a rigid rotation:
-    Unity's angular drag takes 0.05 * 0.02 of its speed each tick; damped hinges far more."""
+    Unity's angular drag takes 0.05 * 0.02 of its speed each tick; damped hinges far more. PhysX's tick drags the
+    segments' spin alike, but not their centres' swing, which each tick's projection onto the turned hinges
+    shrinks instead, by the cosine of the angle turned."""
     env = R.ReacherEnv(gravity=0.0, dynamics=dynamics)
     env.reset(seed=0)
     physics = env.physics
@@ -229,6 +231,17 @@ def test_free_spin_decays_by_the_dynamics_drag(dynamics):
     speed = physics.data.qvel[:4]
     if dynamics == "unity":
         np.testing.assert_allclose(speed, [5.0 * (1 - R.ANGULAR_DRAG * R.TICK) ** ticks, 0, 0, 0], atol=1e-6)
+    elif dynamics == "physx":
+        # In the momentum about the shoulder, the centres' part (sum m r^2) and the spins' (sum I) decay apart.
+        segments = physics._segment_bodies[0]
+        centres = sum(physics.model.body_mass[b] * physics.data.xipos[b] @ physics.data.xipos[b] for b in segments)
+        spins = sum(physics.model.body_inertia[b][0] for b in segments)
+        expected, turned = 5.0, 0.0
+        for _ in range(ticks):
+            expected = expected * (centres * math.cos(turned) + spins * (1 - R.ANGULAR_DRAG * R.TICK)) \
+                / (centres + spins)
+            turned = R.TICK * expected
+        np.testing.assert_allclose(speed, [expected, 0, 0, 0], atol=0.01)
     else:  # each tick, Euler's implicit damping divides the speed by 1 + tick * damping / inertia
         unit, column = np.zeros(physics.model.nv), np.zeros(physics.model.nv)
         unit[0] = 1.0
