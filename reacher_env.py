@@ -628,7 +628,9 @@ class ArmPhysics:
         which has little inertia (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp
         then shrinks its swing with its spin, and the projection removes the spin that the joint forbids. The
         projection never adds kinetic energy to the free velocities; projecting the last tick's velocities onto
-        this tick's hinges is what carries the velocity-product (centripetal) terms.
+        this tick's hinges is what carries the velocity-product (centripetal) terms, and it takes a share of
+        about ``(w dt)^2`` of a swing's energy each tick (a straight arm swinging at 5 rad/s keeps 58% of its
+        speed after 4 s, where the drag alone would leave 82%), as a velocity-level solve does.
 
         What still differs from PhysX: it runs 12 Gauss-Seidel iterations of its solve, not this exact
         projection, with a position bias that corrects the joints' drift (here the hinges cannot drift); and
