@@ -252,8 +252,6 @@ OBS = {f.name: slice(f.start, f.stop) for f in OBS_LAYOUT}
 
 _SEGMENTS = ("upper_arm", "lower_arm")
 _ARM_SENSOR_SIZE = OBS["goal_speed"].start  # everything before the goal speed comes from sensors
-_CARRIES = np.array([[1.0, 1.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])
-"""(segment, hinge): 1 where the hinge moves the segment (the shoulder's move both, the elbow's the lower only)."""
 
 
 def touch_distance(goal_size: float = GOAL_SIZE) -> float:
@@ -469,16 +467,17 @@ class ArmPhysics:
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
         self._goal_geom = ids(mujoco.mjtObj.mjOBJ_GEOM, "goal_geom")
-        # PhysX's tick (stepping "physx") reads each arm's four hinges and two segments: (N, 4) joint ids, in
-        # the order of the arm's dofs, and (N, 2) body ids; the segments' masses (N, 2) and principal moments (N, 2, 3).
-        self._hinges = np.stack([ids(joint, j) for j in ("shoulder_x", "shoulder_y", "elbow_x", "elbow_y")], axis=1)
-        assert np.array_equal(m.jnt_dofadr[self._hinges].ravel(), np.arange(self._arm_dofs.start, self._arm_dofs.stop))
+        # PhysX's tick (stepping "physx") reads each arm's two segments: (N, 2) body ids, their masses (N, 2)
+        # and principal moments (N, 2, 3); it works in buffers made once.
         self._segment_bodies = torque_rows
+        self._segment_list = torque_rows.ravel().tolist()
         self._segment_mass = m.body_mass[torque_rows]
         self._segment_inertia = m.body_inertia[torque_rows]
-        # The segments' velocities as PhysX's last solve left them, (N, 2, 3) linear and angular; None after
-        # the state was written and evaluated (forward), when the hinge speeds give them.
-        self._carried: tuple[np.ndarray, np.ndarray] | None = None
+        self._momentum = np.zeros((1, m.nv))  # the free velocities' generalised momentum
+        self._solved = np.zeros((1, m.nv))
+        # The segments' velocities as PhysX's last solve left them, (N, 2, 6): angular, then linear at the
+        # centre of mass; None after the state was written and evaluated (forward), when the hinge speeds give them.
+        self._carried: np.ndarray | None = None
         self._renderer: MujocoRenderer | None = None
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
@@ -560,8 +559,9 @@ class ArmPhysics:
         gaps = np.empty((ticks, self.num_arms))
         for k in range(ticks):
             if physx:
-                qvel, self._carried = self.physx_velocities()
-                self._arm_qvel[:] = qvel.ravel()
+                self._arm_qvel[:] = self.physx_velocities().ravel()
+                mujoco.mj_comVel(m, d)  # the solved velocities at this tick's start: PhysX keeps them
+                self._carried = self._body_velocities()
                 mujoco.mj_integratePos(m, d.qpos, d.qvel, TICK)
                 d.time += TICK
             else:
@@ -573,24 +573,6 @@ class ArmPhysics:
             gaps[k] = gap
         return (gaps < 0.0).sum(axis=0)
 
-    def segment_jacobians(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each segment's Jacobians at its centre of mass, over its arm's four hinges, at the evaluated state.
-
-        Column k of a body's Jacobian is hinge k's contribution per rad/s: ``axis_k x (com - anchor_k)`` to its
-        centre of mass's velocity, ``axis_k`` to its angular velocity, in world axes; the upper segment's elbow
-        columns are 0. They equal MuJoCo's ``mj_jacBodyCom`` on the arm's dofs (``tests/test_physx.py``).
-
-        Returns:
-            The translational and the rotational Jacobians, each (N, 2, 4, 3): arm, segment (upper, lower),
-            hinge (shoulder x, shoulder y, elbow x, elbow y), world axis. Lengths per radian, and 1.
-        """
-        d = self.data
-        axis, anchor = d.xaxis[self._hinges], d.xanchor[self._hinges]  # (N, 4, 3) each
-        com = d.xipos[self._segment_bodies]  # (N, 2, 3)
-        rot = np.broadcast_to(axis[:, None], (self.num_arms, 2, 4, 3)) * _CARRIES[:, :, None]
-        lin = np.cross(rot, com[:, :, None, :] - anchor[:, None, :, :])
-        return lin, rot
-
     def segment_velocities(self) -> tuple[np.ndarray, np.ndarray]:
         """Each segment's centre-of-mass velocity and angular velocity, as PhysX's tick starts from them.
 
@@ -601,13 +583,18 @@ class ArmPhysics:
         Returns:
             Linear (length/s) and angular (rad/s) velocities, each (N, 2, 3): arm, segment, world axis.
         """
-        if self._carried is not None:
-            return self._carried
-        lin, rot = self.segment_jacobians()
-        qvel = self._arm_qvel.reshape(self.num_arms, 4)
-        return np.einsum("nbkc,nk->nbc", lin, qvel), np.einsum("nbkc,nk->nbc", rot, qvel)
+        both = self._carried if self._carried is not None else self._body_velocities()
+        return both[..., 3:], both[..., :3]
 
-    def physx_velocities(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    def _body_velocities(self) -> np.ndarray:
+        """The segments' (angular, linear) velocities at their centres of mass, world axes, (N, 2, 6), from ``cvel``."""
+        m, d = self.model, self.data
+        out = np.empty((self.num_arms * 2, 6))
+        for row, body in zip(out, self._segment_list, strict=True):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, row, 0)
+        return out.reshape(self.num_arms, 2, 6)
+
+    def physx_velocities(self) -> np.ndarray:
         """The hinge speeds that PhysX 3.4's tick gives from the evaluated state and the held torques.
 
         For each segment of mass ``m`` and world inertia ``I_w`` (its colliders', as Unity derives them, the
@@ -623,41 +610,42 @@ class ArmPhysics:
 
             qdot = M(q)^-1 sum_i J_i^T diag(m_i, I_w,i) (v'_i, w'_i),   M(q) = sum_i J_i^T diag(m_i, I_w,i) J_i,
 
-        with ``J_i`` segment i's Jacobian at its centre of mass at this tick's start (:meth:`segment_jacobians`);
-        ``M`` is the arm's joint-space mass matrix with no armature. A torque along a tilted segment's axis,
-        which has little inertia (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp
-        then shrinks its swing with its spin, and the projection removes the spin that the joint forbids. The
-        projection never adds kinetic energy to the free velocities; projecting the last tick's velocities onto
-        this tick's hinges is what carries the velocity-product (centripetal) terms, and it takes a share of
-        about ``(w dt)^2`` of a swing's energy each tick (a straight arm swinging at 5 rad/s keeps 58% of its
-        speed after 4 s, where the drag alone would leave 82%), as a velocity-level solve does.
+        with ``J_i`` segment i's Jacobian at its centre of mass at this tick's start (``mj_applyFT`` forms the
+        sum); ``M`` is the arm's joint-space mass matrix, with no armature on this dynamics (``mj_solveM``, on
+        the factor that ``mj_step1`` made). A torque along a tilted segment's axis, which has little inertia
+        (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp then shrinks its swing
+        with its spin, and the projection removes the spin that the joint forbids. The projection never adds
+        kinetic energy to the free velocities; projecting the last tick's velocities onto this tick's hinges is
+        what carries the velocity-product (centripetal) terms, and it takes a share of about ``(w dt)^2`` of a
+        swing's energy each tick (a straight arm swinging at 5 rad/s keeps 58% of its speed after 4 s, where
+        the drag alone would leave 82%), as a velocity-level solve does.
 
         What still differs from PhysX: it runs 12 Gauss-Seidel iterations of its solve, not this exact
         projection, with a position bias that corrects the joints' drift (here the hinges cannot drift); and
         the lower segment and hand can strike the pivot there.
 
         Returns:
-            The hinge speeds (N, 4), rad/s, and the segments' solved velocities (linear, angular; each
-            (N, 2, 3)), which the next tick starts from.
+            The hinge speeds (N, 4), rad/s.
         """
-        d, dyn, n = self.data, self.dynamics, self.num_arms
+        m, d, dyn, n = self.model, self.data, self.dynamics, self.num_arms
         v, w = self.segment_velocities()
-        lin, rot = self.segment_jacobians()  # (N, 2, 4, 3)
         frame = d.ximat[self._segment_bodies].reshape(n, 2, 3, 3)  # principal axes in world axes (columns)
-        # I_w = R diag(I) R^T, and its inverse R diag(1 / I) R^T
-        inertia = np.einsum("nbij,nbj,nbkj->nbik", frame, self._segment_inertia, frame)
-        inverse = np.einsum("nbij,nbj,nbkj->nbik", frame, 1.0 / self._segment_inertia, frame)
-        torque = d.xfrc_applied[self._segment_bodies, 3:]  # (N, 2, 3)
-        w = (w + TICK * np.einsum("nbij,nbj->nbi", inverse, torque)) * max(0.0, 1.0 - dyn.angular_drag * TICK)
+        frame_t = frame.swapaxes(-1, -2)
+        moments = self._segment_inertia[..., None]  # (N, 2, 3, 1)
+        torque = d.xfrc_applied[self._segment_bodies, 3:, None]  # (N, 2, 3, 1)
+        accel = frame @ ((frame_t @ torque) / moments)  # I_w^-1 tau = R diag(1 / I) R^T tau
+        w = (w + TICK * accel[..., 0]) * max(0.0, 1.0 - dyn.angular_drag * TICK)
         speed = np.sqrt((w * w).sum(axis=2, keepdims=True))
         w = w * (MAX_JOINT_SPEED / np.maximum(speed, MAX_JOINT_SPEED))
-        v = v + TICK * self.model.opt.gravity
-        mass = self._segment_mass[:, :, None]  # (N, 2, 1)
-        momentum = np.einsum("nbkc,nbc->nk", lin, mass * v) + np.einsum("nbkc,nbcd,nbd->nk", rot, inertia, w)
-        matrix = np.einsum("nbkc,nbjc->nkj", lin * mass[..., None], lin) \
-            + np.einsum("nbkc,nbcd,nbjd->nkj", rot, inertia, rot)
-        qvel = np.linalg.solve(matrix, momentum[..., None])[..., 0]
-        return qvel, (np.einsum("nbkc,nk->nbc", lin, qvel), np.einsum("nbkc,nk->nbc", rot, qvel))
+        force = self._segment_mass[:, :, None] * (v + TICK * m.opt.gravity)  # m v'
+        spin = (frame @ (moments * (frame_t @ w[..., None])))[..., 0]  # I_w w'
+        # sum_i J_i^T (m v', I_w w') at each centre of mass, then M^-1 of it (MuJoCo's factor, made by mj_step1)
+        momentum, solved, point = self._momentum, self._solved, d.xipos
+        momentum[:] = 0.0
+        for body, f, t in zip(self._segment_list, force.reshape(-1, 3), spin.reshape(-1, 3), strict=True):
+            mujoco.mj_applyFT(m, d, f, t, point[body], body, momentum[0])
+        mujoco.mj_solveM(m, d, solved, momentum)
+        return solved[0, self._arm_dofs].reshape(n, 4)
 
     def bound_speeds(self) -> None:
         """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).

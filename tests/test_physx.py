@@ -38,17 +38,31 @@ def segment_energy(physics: R.ArmPhysics) -> float:
     return float(energy)
 
 
-def test_the_segments_have_unitys_inertia_and_mujocos_jacobians():
-    """The README's figures (about the axis 0.122 and 0.257, across 2.75 and 3.86), and mj_jacBodyCom's columns."""
+def test_the_segments_have_unitys_inertia_and_start_from_their_centres_velocities():
+    """The README's figures (about the axis 0.122 and 0.257, across 2.75 and 3.86); after a state is written, a
+    tick starts from the hinges' velocities at each centre of mass (mj_jacBodyCom's), then from the solved ones."""
     physics = physx_arm([0.4, -0.7, 1.1, 0.3], [1.0, -2.0, 0.5, 3.0])
     np.testing.assert_allclose(physics._segment_inertia[0], [[2.75, 2.75, 0.122], [3.86, 3.86, 0.257]], atol=6e-3)
-    lin, rot = physics.segment_jacobians()
     m, d = physics.model, physics.data
+    v, w = physics.segment_velocities()
     for b, body in enumerate(physics._segment_bodies[0]):
         jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
         mujoco.mj_jacBodyCom(m, d, jacp, jacr, body)
-        np.testing.assert_allclose(lin[0, b], jacp[:, :4].T, atol=1e-12)
-        np.testing.assert_allclose(rot[0, b], jacr[:, :4].T, atol=1e-12)
+        np.testing.assert_allclose(v[0, b], jacp @ d.qvel, atol=1e-12)
+        np.testing.assert_allclose(w[0, b], jacr @ d.qvel, atol=1e-12)
+    jacobians = []
+    for body in physics._segment_bodies[0]:
+        jacp, jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        mujoco.mj_jacBodyCom(m, d, jacp, jacr, body)
+        jacobians.append((jacp, jacr))
+    physics.advance(1)  # the solved velocities, at the tick's start pose: not those of the new pose
+    v, w = physics.segment_velocities()
+    for b, (jacp, jacr) in enumerate(jacobians):
+        np.testing.assert_allclose(v[0, b], jacp @ d.qvel, atol=1e-12)
+        np.testing.assert_allclose(w[0, b], jacr @ d.qvel, atol=1e-12)
+    now = np.zeros((3, m.nv))
+    mujoco.mj_jacBodyCom(m, d, now, None, physics._segment_bodies[0, 1])
+    assert np.abs(v[0, 1] - now @ d.qvel).max() > 1e-3
 
 
 def test_a_hanging_arm_given_horizontal_torques_is_not_braked_while_under_7(monkeypatch):
