@@ -12,9 +12,9 @@ import pytest
 import reacher_env as R
 
 
-def physx_arm(qpos: list[float], qvel: list[float], gravity: float = R.GRAVITY) -> R.ArmPhysics:
+def physx_arm(qpos: list[float], qvel: list[float]) -> R.ArmPhysics:
     """One arm on the physx dynamics, put at hinge angles ``qpos`` (rad) and speeds ``qvel`` (rad/s), evaluated."""
-    physics = R.ArmPhysics(1, R.GOAL_SIZE, gravity, dynamics=R.DYNAMICS["physx"])
+    physics = R.ArmPhysics(1, R.GOAL_SIZE, R.GRAVITY, dynamics=R.DYNAMICS["physx"])
     physics.reset(np.zeros(1), np.zeros(1))
     physics.data.qpos[:4], physics.data.qvel[:4] = qpos, qvel
     physics.forward()
