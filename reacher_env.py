@@ -134,27 +134,40 @@ GOAL_ON_RGBA = (0.2, 0.95, 0.3, 0.8)
 
 @dataclasses.dataclass(frozen=True)
 class Dynamics:
-    """How the arm loses and bounds its speed, and where its mass lies: one entry of :data:`DYNAMICS`."""
+    """How the arm loses and bounds its speed, where its mass lies, how a tick steps it: one of :data:`DYNAMICS`."""
 
     joint_damping: float
     """Viscous damping at each hinge, torque per rad/s."""
     joint_armature: float
     """Rotor inertia added at each hinge."""
     angular_drag: float
-    """Unity's ``angularDrag``, 1/s: after each tick, every hinge speed times ``1 - drag * tick``."""
+    """Unity's ``angularDrag``, 1/s: each tick, every angular velocity times ``1 - drag * tick`` (``"euler"``:
+    the hinge speeds after the tick; ``"physx"``: each segment's free angular velocity, before the joints)."""
     speed_bound: str
-    """``"hinge"``: each hinge speed clamped to MAX_JOINT_SPEED; ``"body"``: each segment's world angular speed."""
+    """``"hinge"``: each hinge speed clamped to MAX_JOINT_SPEED; ``"body"``: each segment's world angular speed
+    (``"physx"``: its free angular velocity, before the joints, as PhysX 3.4 clamps it)."""
     hand_in_mass: bool
     """The hand sphere shares the lower segment's mass of 1 with its capsule, by volume (Unity's collider mass)."""
+    stepping: str = "euler"
+    """How a tick advances the arm: ``"euler"``, MuJoCo's Euler step in joint space, then the drag and the speed
+    bound on its result; ``"physx"``, PhysX 3.4's tick (:meth:`ArmPhysics.physx_velocities`): each segment's free
+    velocity (gravity, torque, drag, the clamp), projected onto the joints, then the positions integrated."""
 
+
+STEPPINGS = ("euler", "physx")
+"""The values of :attr:`Dynamics.stepping`."""
 
 DYNAMICS: dict[str, Dynamics] = {
     "damped": Dynamics(JOINT_DAMPING, JOINT_ARMATURE, 0.0, "hinge", False),
     "unity": Dynamics(0.0, 0.0, ANGULAR_DRAG, "body", True),
+    "physx": Dynamics(0.0, 0.0, ANGULAR_DRAG, "body", True, "physx"),
 }
 """The env's ``dynamics`` choices: ``"damped"`` (the default: damped hinges, chosen so that random play
-scores as little as the original's) and ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
-drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass)."""
+scores as little as the original's), ``"unity"`` (the ML-Agents 0.4 prefab's: no joint damping, angular
+drag 0.05, each body's angular speed at most 7 rad/s, the hand in the lower segment's mass, on MuJoCo's
+Euler step) and ``"physx"`` (the same prefab stepped as PhysX 3.4 steps it: the drag and the bound of 7
+act on each segment's free velocity before the joints make it consistent, so a torque along a tilted
+segment's axis brakes its swing; see :meth:`ArmPhysics.physx_velocities`)."""
 DEFAULT_DYNAMICS = "damped"
 """The envs' default ``dynamics``."""
 
@@ -162,12 +175,15 @@ DEFAULT_DYNAMICS = "damped"
 def make_dynamics(spec: str) -> Dynamics:
     """The :class:`Dynamics` that ``spec`` names: a key of :data:`DYNAMICS`, or a key with fields changed.
 
-    A probe between the two names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
+    A probe between the entries names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
     ``"unity:joint_damping=5,joint_armature=1"`` (numbers for the numeric fields, ``hinge``/``body`` for
-    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``); every env's ``dynamics`` argument takes such a spec.
+    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``, ``euler``/``physx`` for ``stepping``); every env's
+    ``dynamics`` argument takes such a spec. PhysX's tick has no hinges of its own to damp or load, and
+    bounds bodies: with ``stepping`` ``"physx"``, the joint damping and armature must be 0 and the bound
+    ``"body"``.
 
     Raises:
-        ValueError: an unknown key or field, or a value of the wrong kind.
+        ValueError: an unknown key or field, a value of the wrong kind, or a physx stepping with hinge terms.
     """
     if not isinstance(spec, str):
         raise ValueError(f"dynamics must be a string, one of {sorted(DYNAMICS)} or e.g. 'damped:joint_damping=40', "
@@ -187,6 +203,10 @@ def make_dynamics(spec: str) -> Dynamics:
                 if text not in ("hinge", "body"):
                     raise ValueError
                 values[name] = text
+            elif name == "stepping":
+                if text not in STEPPINGS:
+                    raise ValueError
+                values[name] = text
             elif name == "hand_in_mass":
                 values[name] = {"0": False, "1": True}[text]
             else:
@@ -195,8 +215,12 @@ def make_dynamics(spec: str) -> Dynamics:
                     raise ValueError
         except (KeyError, ValueError):
             raise ValueError(f"dynamics {spec!r}: bad value {text!r} for {name} (numbers >= 0; speed_bound: "
-                             "hinge or body; hand_in_mass: 0 or 1)") from None
-    return dataclasses.replace(DYNAMICS[base], **values)
+                             "hinge or body; hand_in_mass: 0 or 1; stepping: euler or physx)") from None
+    made = dataclasses.replace(DYNAMICS[base], **values)
+    if made.stepping == "physx" and (made.joint_damping or made.joint_armature or made.speed_bound != "body"):
+        raise ValueError(f"dynamics {spec!r}: PhysX's tick (stepping=physx) bounds bodies and has no hinge damping "
+                         "or armature: it needs joint_damping=0, joint_armature=0 and speed_bound=body")
+    return made
 
 
 class ObsField(NamedTuple):
@@ -443,6 +467,17 @@ class ArmPhysics:
         self._goal_site = ids(site, "goal_centre")
         self._segment_sites = (ids(site, "upper_arm_centre"), ids(site, "lower_arm_centre"))
         self._goal_geom = ids(mujoco.mjtObj.mjOBJ_GEOM, "goal_geom")
+        # PhysX's tick (stepping "physx") reads each arm's two segments: (N, 2) body ids, their masses (N, 2)
+        # and principal moments (N, 2, 3); it works in buffers made once.
+        self._segment_bodies = torque_rows
+        self._segment_list = torque_rows.ravel().tolist()
+        self._segment_mass = m.body_mass[torque_rows]
+        self._segment_inertia = m.body_inertia[torque_rows]
+        self._momentum = np.zeros((1, m.nv))  # the free velocities' generalised momentum
+        self._solved = np.zeros((1, m.nv))
+        # The segments' velocities as PhysX's last solve left them, (N, 2, 6): angular, then linear at the
+        # centre of mass; None after the state was written and evaluated (forward), when the hinge speeds give them.
+        self._carried: np.ndarray | None = None
         self._renderer: MujocoRenderer | None = None
 
     def reset(self, goal_angles: np.ndarray, goal_speeds: np.ndarray) -> None:
@@ -497,11 +532,18 @@ class ArmPhysics:
         observation sensors up to date at the end. Whoever writes the state
         directly (as :meth:`reset` does) must call :meth:`forward` afterwards.
 
-        As PhysX damps and clamps a body's angular velocity after each tick,
-        the speeds are bounded here after each tick (:meth:`bound_speeds`).
-        Without a bound, the velocity-product (Coriolis) forces that the
-        integrator treats explicitly make the arm blow up under bang-bang
+        With ``stepping`` ``"euler"``, the speeds are bounded after each tick
+        (:meth:`bound_speeds`), where Unity's engine bounds them before the
+        joints act. Without a bound, the velocity-product (Coriolis) forces that
+        the integrator treats explicitly make the arm blow up under bang-bang
         torques at this tick.
+
+        With ``stepping`` ``"physx"``, a tick is PhysX 3.4's instead: the new
+        hinge speeds are :meth:`physx_velocities` at the old state, the
+        positions (the goals' turntables too) are integrated with them
+        (``mj_integratePos``), and no bound follows: PhysX clamps only before
+        its solve. The segments' solved velocities are kept for the next tick,
+        as PhysX keeps each body's.
 
         Args:
             ticks: Number of physics ticks.
@@ -513,15 +555,97 @@ class ArmPhysics:
         """
         m, d, gap = self.model, self.data, self._gap
         integrate, evaluate = mujoco.mj_step2, mujoco.mj_step1
+        physx = self.dynamics.stepping == "physx"
         gaps = np.empty((ticks, self.num_arms))
         for k in range(ticks):
-            integrate(m, d)
-            self.bound_speeds()
+            if physx:
+                self._arm_qvel[:] = self.physx_velocities().ravel()
+                mujoco.mj_comVel(m, d)  # the solved velocities at this tick's start: PhysX keeps them
+                self._carried = self._body_velocities()
+                mujoco.mj_integratePos(m, d.qpos, d.qvel, TICK)
+                d.time += TICK
+            else:
+                integrate(m, d)
+                self.bound_speeds()
             if before_tick is not None:
                 before_tick()
             evaluate(m, d)
             gaps[k] = gap
         return (gaps < 0.0).sum(axis=0)
+
+    def segment_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's centre-of-mass velocity and angular velocity, as PhysX's tick starts from them.
+
+        PhysX keeps each body's velocity from one tick to the next: what its last solve left, consistent
+        with the joints as they stood at that tick's start. So these are the last tick's solved velocities;
+        after :meth:`forward` (a reset, or a state written directly), the hinge speeds' at the evaluated state.
+
+        Returns:
+            Linear (length/s) and angular (rad/s) velocities, each (N, 2, 3): arm, segment, world axis.
+        """
+        both = self._carried if self._carried is not None else self._body_velocities()
+        return both[..., 3:], both[..., :3]
+
+    def _body_velocities(self) -> np.ndarray:
+        """The segments' (angular, linear) velocities at their centres of mass, world axes, (N, 2, 6), from ``cvel``."""
+        m, d = self.model, self.data
+        out = np.empty((self.num_arms * 2, 6))
+        for row, body in zip(out, self._segment_list, strict=True):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, row, 0)
+        return out.reshape(self.num_arms, 2, 6)
+
+    def physx_velocities(self) -> np.ndarray:
+        """The hinge speeds that PhysX 3.4's tick gives from the evaluated state and the held torques.
+
+        For each segment of mass ``m`` and world inertia ``I_w`` (its colliders', as Unity derives them, the
+        hand's sphere in the lower segment's when ``hand_in_mass``), with velocity ``v`` at its centre of mass,
+        angular velocity ``w`` (:meth:`segment_velocities`) and applied world torque ``tau``, PhysX first forms
+        the free velocity (its ``bodyCoreComputeUnconstrainedVelocity``, before any joint acts)::
+
+            v' = v + g dt,    w' = clamp_7((w + dt I_w^-1 tau) (1 - drag dt)),
+
+        where ``clamp_7`` scales the whole vector down to norm MAX_JOINT_SPEED when it is longer. Then its
+        joints' velocity solve makes the velocities consistent; converged, that is the projection of the free
+        velocities onto the hinges' in the bodies' mass metric::
+
+            qdot = M(q)^-1 sum_i J_i^T diag(m_i, I_w,i) (v'_i, w'_i),   M(q) = sum_i J_i^T diag(m_i, I_w,i) J_i,
+
+        with ``J_i`` segment i's Jacobian at its centre of mass at this tick's start (``mj_applyFT`` forms the
+        sum); ``M`` is the arm's joint-space mass matrix, with no armature on this dynamics (``mj_solveM``, on
+        the factor that ``mj_step1`` made). A torque along a tilted segment's axis, which has little inertia
+        (0.12 for the upper segment), spins it far past 7 rad/s in one tick: the clamp then shrinks its swing
+        with its spin, and the projection removes the spin that the joint forbids. The projection never adds
+        kinetic energy to the free velocities; projecting the last tick's velocities onto this tick's hinges is
+        what carries the velocity-product (centripetal) terms, and it takes a share of about ``(w dt)^2`` of a
+        swing's energy each tick (a straight arm swinging at 5 rad/s keeps 58% of its speed after 4 s, where
+        the drag alone would leave 82%), as a velocity-level solve does.
+
+        What still differs from PhysX: it runs 12 Gauss-Seidel iterations of its solve, not this exact
+        projection, with a position bias that corrects the joints' drift (here the hinges cannot drift); and
+        the lower segment and hand can strike the pivot there.
+
+        Returns:
+            The hinge speeds (N, 4), rad/s.
+        """
+        m, d, dyn, n = self.model, self.data, self.dynamics, self.num_arms
+        v, w = self.segment_velocities()
+        frame = d.ximat[self._segment_bodies].reshape(n, 2, 3, 3)  # principal axes in world axes (columns)
+        frame_t = frame.swapaxes(-1, -2)
+        moments = self._segment_inertia[..., None]  # (N, 2, 3, 1)
+        torque = d.xfrc_applied[self._segment_bodies, 3:, None]  # (N, 2, 3, 1)
+        accel = frame @ ((frame_t @ torque) / moments)  # I_w^-1 tau = R diag(1 / I) R^T tau
+        w = (w + TICK * accel[..., 0]) * max(0.0, 1.0 - dyn.angular_drag * TICK)
+        speed = np.sqrt((w * w).sum(axis=2, keepdims=True))
+        w = w * (MAX_JOINT_SPEED / np.maximum(speed, MAX_JOINT_SPEED))
+        force = self._segment_mass[:, :, None] * (v + TICK * m.opt.gravity)  # m v'
+        spin = (frame @ (moments * (frame_t @ w[..., None])))[..., 0]  # I_w w'
+        # sum_i J_i^T (m v', I_w w') at each centre of mass, then M^-1 of it (MuJoCo's factor, made by mj_step1)
+        momentum, solved, point = self._momentum, self._solved, d.xipos
+        momentum[:] = 0.0
+        for body, f, t in zip(self._segment_list, force.reshape(-1, 3), spin.reshape(-1, 3), strict=True):
+            mujoco.mj_applyFT(m, d, f, t, point[body], body, momentum[0])
+        mujoco.mj_solveM(m, d, solved, momentum)
+        return solved[0, self._arm_dofs].reshape(n, 4)
 
     def bound_speeds(self) -> None:
         """Apply the angular drag, then the speed bound, to the hinge speeds (after a tick's integration).
@@ -560,8 +684,12 @@ class ArmPhysics:
             w[over, 2:] *= ((-b + np.sqrt(b * b - a * c)) / a)[:, None]
 
     def forward(self) -> None:
-        """Evaluate the model at the current state (positions, velocities, sensors)."""
+        """Evaluate the model at the current state (positions, velocities, sensors).
+
+        PhysX's tick then takes the segments' velocities from the hinge speeds (:meth:`segment_velocities`).
+        """
         mujoco.mj_forward(self.model, self.data)
+        self._carried = None
 
     def show(self, render_mode: str | None, height: int, width: int) -> np.ndarray | None:
         """What an env's ``render()`` returns: a frame for ``"rgb_array"``; for ``"human"``, the window updated.
@@ -651,7 +779,7 @@ class ReacherTask:
         gravity: Acceleration along world z, units/s^2.
         max_episode_steps: Env steps until the episode is truncated; None: never
             (a single env leaves its limit to Gymnasium's ``TimeLimit``).
-        dynamics: A key of :data:`DYNAMICS`, ``"damped"`` or ``"unity"``, or a probe between them
+        dynamics: A key of :data:`DYNAMICS` (``"damped"``, ``"unity"``, ``"physx"``), or a probe between them
             (:func:`make_dynamics`).
     """
 
@@ -939,13 +1067,19 @@ UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
     ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)", "the hand relative to the shoulder"),
     ("velocities observed", "each body's centre of mass", "each segment's centre (with the hand in its mass, "
      "the lower segment's centre of mass lies toward the hand)"),
-    ("speed bound", f"angular drag {ANGULAR_DRAG:g}, each body's angular speed at most {MAX_JOINT_SPEED:g} rad/s",
+    ("speed bound", f"angular drag {ANGULAR_DRAG:g}, each body's angular speed at most {MAX_JOINT_SPEED:g} rad/s, "
+     "both on its free velocity, before the joints act",
      f"hinge damping {JOINT_DAMPING:g}, armature {JOINT_ARMATURE:g}, each hinge's speed at most "
-     f"{MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: as Unity"),
+     f"{MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: Unity's drag and bound, after the step; "
+     "`dynamics=\"physx\"`: as Unity"),
     ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
-     "none; `dynamics=\"unity\"`: as Unity"),
+     "none; `dynamics=\"unity\"` and `\"physx\"`: as Unity"),
     ("joints", "PhysX joints with twist locked", "two hinges per segment (x, then y)"),
-    ("integrator", "PhysX", f"MuJoCo's Euler (damping implicit) at the same {TICK:g} s tick"),
+    ("integrator", "PhysX 3.4: free velocities (gravity, torque, drag, the clamp), then 12 Gauss-Seidel iterations "
+     "of the joints' velocity solve with a position bias, then the poses integrated",
+     f"MuJoCo's Euler (damping implicit) at the same {TICK:g} s tick; `dynamics=\"physx\"`: PhysX's tick, "
+     "its solve converged (the exact projection of the free velocities onto the hinges), the hinges integrated "
+     "(they cannot drift)"),
     ("contact", "the lower segment and hand can strike the pivot; neighbouring arms of the 20-arm build, 20 apart, "
      "can touch", f"none (the arms are {ARM_SPACING:g} apart)"),
     ("goal motion", "a script moves it every tick", "it rides a frictionless turntable spun at the drawn speed"),
@@ -1104,10 +1238,12 @@ class ReacherEnv(_ArmsEnv, gym.Env):
     - ``deviation_freq``: wobbles per revolution (default 0).
     - ``gravity``: acceleration along world z in units/s^2 (default -9.81).
     - ``dynamics``: ``"damped"`` (default: hinge damping 20, armature 1, each
-      hinge's speed at most 7 rad/s) or ``"unity"`` (the ML-Agents 0.4
+      hinge's speed at most 7 rad/s), ``"unity"`` (the ML-Agents 0.4
       prefab's: no joint damping, angular drag 0.05, each segment's world
       angular speed at most 7 rad/s, the hand's sphere in the lower segment's
-      mass); see :data:`DYNAMICS`.
+      mass) or ``"physx"`` (the same prefab on PhysX 3.4's tick: the drag and
+      the bound act on each segment's free velocity, before the joints; see
+      :meth:`ArmPhysics.physx_velocities`); see :data:`DYNAMICS`.
     - ``render_mode``: None, ``"rgb_array"`` (frames from a camera that frames
       the arm and its goal's circle; headless through EGL) or ``"human"`` (a
       live window, MuJoCo's viewer; needs a display).
