@@ -102,7 +102,7 @@ def main() -> None:
               f"{affordable(best, minutes):5d} episodes in {minutes:g} min")
     default = dataclasses.asdict(A.DDPGConfig.for_arms(args.arms, seed=0))
     results.save_result(args.results, f"budget/{args.arms}arm", {
-        "arms": args.arms, "threads": torch.get_num_threads(), "rounds": args.rounds, "target_minutes": minutes,
+        "kind": "budget", "arms": args.arms, "rounds": args.rounds, "target_minutes": minutes,
         "default_config": default, "rows": rows, **results.provenance()})
 
 

@@ -89,8 +89,8 @@ def main() -> None:
              "baseline": round(single), "ratio": round(physx / single, 2)},
             {"what": f"{args.arms} arms on PhysX's tick, arm-steps/s (baseline: the damped arms)",
              "ours": round(vec_physx), "baseline": round(vec), "ratio": round(vec_physx / vec, 2)}]
-    results.save_result(args.results, "speed/env", {"rows": rows, "steps": args.steps, "repeats": args.repeats,
-                                                    **results.provenance()})
+    results.save_result(args.results, "speed/env", {"kind": "env_speed", "rows": rows, "steps": args.steps,
+                                                    "repeats": args.repeats, **results.provenance()})
 
 
 if __name__ == "__main__":

@@ -305,10 +305,11 @@ def main() -> None:
               + ", ".join(f"{n} thread(s) {s:.2f} s" for n, s in episode.items()))
         torch.set_num_threads(args.threads)
     results.save_result(args.results, f"speed/learner_phases_{args.threads}thread", {
-        "rows": rows, "ms_per_update": {k: round(v, 3) for k, v in ms.items()}, "floor_ms": round(floor, 3),
+        "kind": "learner_phases", "rows": rows, "ms_per_update": {k: round(v, 3) for k, v in ms.items()},
+        "floor_ms": round(floor, 3),
         "update_parts_us": parts, "episode_seconds": {str(n): round(s, 2) for n, s in episode.items()},
         "profile": top, "baseline": args.baseline and results.git_commit(args.baseline),
-        "phases": args.phases, "repeats": args.repeats, "threads": args.threads, **results.provenance()})
+        "phases": args.phases, "repeats": args.repeats, **results.provenance()})
 
 
 if __name__ == "__main__":

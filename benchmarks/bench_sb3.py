@@ -68,7 +68,8 @@ def main() -> None:
         scores = [float(s) for s in env.get_episode_rewards()]
         solved = T.solved_at(scores)
         means = T.trailing_means(scores).tolist()
-        entry = {"algo": name, "sb3_version": sb3.__version__, "seed": args.seed, "episodes_run": len(scores),
+        entry = {"kind": "sb3", "algo": name, "sb3_version": sb3.__version__, "seed": args.seed,
+                 "episodes_run": len(scores),
                  "solved_episode": solved, "solved_minutes": round(stop.solved_time / 60, 2)
                  if stop.solved_time else None, "wall_minutes": round(wall / 60, 2),
                  "best_mean100": round(max(means), 2) if means else None,

@@ -22,7 +22,6 @@ import gymnasium as gym
 import torch
 
 import agent as A
-import model
 import reacher_env
 import results
 import training as T
@@ -85,8 +84,7 @@ def main() -> None:
             result, cfg, seed=seed, arms=args.arms, budget=args.episodes, dynamics=args.dynamics,
             command=" ".join(["python benchmarks/bench_solve.py", *sys.argv[1:]]),
             evaluation=evaluation, eval_weights="final", eval_seed=EVAL_SEED,
-            preset=args.preset, overrides=overrides, critic="paper", layer_norm=False,
-            final_init=model.FINAL_INIT, achieved_at=args.achieved_at)
+            preset=args.preset, overrides=overrides, achieved_at=args.achieved_at)
         key = f"{args.prefix}/{args.arms}arm{args.label}/seed{seed}"
         results.save_result(args.results, key, entry)
         print(f"{key}: solved at {result.solved_episode} episodes in "

@@ -117,7 +117,7 @@ def main() -> None:
                   f"hand height {row['hand_height']:6.2f}"
                   + (f"  (kp {row['kp']:g}, kd {row['kd']:g}, kq {row['kq']:g})" if name == "controller" else ""))
         results.save_result(args.results, f"dynamics/{dynamics}",
-                            {"dynamics": dynamics, "policies": policies_out, "eval_seed": EVAL_SEED,
+                            {"kind": "dynamics", "dynamics": dynamics, "policies": policies_out, "eval_seed": EVAL_SEED,
                              **results.provenance()})
 
 

@@ -129,7 +129,7 @@ def main() -> None:
             print(f"  ten draws of {arms} arm(s): P(as low as the public ten) {f['p_low']:.4f}, "
                   f"P(as high) {f['p_high']:.4f}, fits: {f['fits']}")
         results.save_result(args.results, f"random_play/{dynamics}",
-                            {"dynamics": dynamics, "scores": scores, "eval_seed": EVAL_SEED,
+                            {"kind": "random_play", "dynamics": dynamics, "scores": scores, "eval_seed": EVAL_SEED,
                              "public": list(PUBLIC_RANDOM), "fit": fits, "fit_level": FIT_LEVEL,
                              **results.provenance()})
 

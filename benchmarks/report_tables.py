@@ -248,15 +248,13 @@ def _seeds_text(entries: list[dict]) -> str:
     return ", ".join(parts)
 
 
-def _threads(machine: str) -> str:
-    """The torch threads of a results entry's ``machine`` line, as a sentence says them: "1 thread", "2 threads"."""
-    count = int(machine.split(" with ")[-1].split()[0])
+def _threads(count: int) -> str:
+    """A results entry's torch ``threads``, as a sentence says them: "1 thread", "2 threads"."""
     return f"{count} thread" + ("s" if count != 1 else "")
 
 
-def cpu_name(machine: str) -> str:
-    """The CPU of a results entry's ``machine`` line, short: "AMD EPYC", "Intel Xeon"."""
-    cpu = machine.split(",")[0]
+def cpu_name(cpu: str) -> str:
+    """A results entry's ``cpu``, short: "AMD EPYC", "Intel Xeon"."""
     for mark in ("(R)", "(TM)", " Processor"):
         cpu = cpu.replace(mark, "")
     return " ".join(cpu.split())
@@ -264,7 +262,7 @@ def cpu_name(machine: str) -> str:
 
 def machines_text(entries: list[dict]) -> str:
     """Where a row's runs ran: one CPU's name, or each CPU with its count of runs (minutes differ by CPU)."""
-    counts = Counter(cpu_name(e["machine"]) for e in entries)
+    counts = Counter(cpu_name(e["cpu"]) for e in entries)
     if len(counts) == 1:
         return next(iter(counts))
     return ", ".join(f"{cpu} ({n})" for cpu, n in sorted(counts.items()))
@@ -305,7 +303,7 @@ def per_seed_table(data: dict, row: Row) -> str:
         solved = e["solved_episode"] if e["solved_episode"] is not None else f"not in {e['episodes_run']}"
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
         lines.append(f"| {e['seed']} | `{e['key']}` | {solved} | {minutes} | {e['best_mean100']:.2f} "
-                     f"| {e['eval_mean']:.2f} | {cpu_name(e['machine'])} |")
+                     f"| {e['eval_mean']:.2f} | {cpu_name(e['cpu'])} |")
     return "\n".join(lines)
 
 
@@ -360,7 +358,7 @@ def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150
             cells = " | ".join(_mean_at(trailing, a) for a in at)
             if e["solved_episode"] is not None:
                 outcome = f"solved at {e['solved_episode']}"
-            elif e.get("stopped"):
+            elif e["stopped"]:
                 outcome = f"stopped by hand at {e['episodes_run']} of {e['budget']}"
             else:
                 outcome = f"not solved in {e['episodes_run']}"
@@ -387,7 +385,7 @@ def speed_table(data: dict) -> str:
         e = data[key]
         for row in e["rows"]:
             lines.append(f"| `{key}`: {row['what']} | {row['ours']} | {row['baseline']} | {row['ratio']} "
-                         f"| {cpu_name(e['machine'])} |")
+                         f"| {cpu_name(e['cpu'])} |")
     return "\n".join(lines)
 
 
@@ -409,13 +407,13 @@ def archive_table(data: dict) -> str:
     lines = ["| run (`archive/runs/...`) | arms | differs from the `ddpg` preset | episodes 41-50 / 91-100 "
              "| outcome |", "|---|---|---|---|---|"]
     for key, e in sorted(data["archive"]["runs"].items()):
-        if e["typed_in"] or "config" not in e or not e.get("scores"):
+        if e["typed_in"] or "config" not in e:  # a run of the agent, as code recorded it
             continue
         base = dataclasses.asdict(agent.DDPGConfig.for_arms(e["arms"], "ddpg", seed=e["seed"]))
         diff = [f"{k}={v}" for k, v in sorted(e["config"].items()) if k in base and base[k] != _plain(v, base[k])]
-        if e.get("critic", "paper") != "paper":
+        if e["critic"] != "paper":
             diff.append(f"critic={e['critic']}")
-        if e.get("final_init", 3e-3) != 3e-3:
+        if e["final_init"] != 3e-3:
             diff.append(f"final_init={e['final_init']}")
         s = np.asarray(e["scores"])
         blocks = " / ".join(f"{s[a:a + 10].mean():.2f}" if len(s) >= a + 10 else "-" for a in (40, 90))
@@ -638,7 +636,7 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
     for row in rows:
         runs = _runs(data, row)
         a, s = aggregates(runs), summarise(runs)
-        by_cpu = _group(runs, lambda e: cpu_name(e["machine"]))
+        by_cpu = _group(runs, lambda e: cpu_name(e["cpu"]))
         several = len(by_cpu) > 1
         seconds = "; ".join(f"{seconds_an_episode(r):.2f}" for r in by_cpu.values())
         minutes = "; ".join(fmt(summarise(r)["median_minutes"], 1) for r in by_cpu.values())
@@ -695,14 +693,15 @@ def _row(entry: dict, matches: Callable[[str], bool]) -> dict:
 
 
 def _check_one_config(runs: list[dict], name: str) -> None:
-    """Raises unless ``runs`` recorded one config, bar the seed, on the fields they all record.
+    """Raises unless ``runs`` recorded one config, bar the seed.
 
-    A field that a later commit added (the saturation penalty's) is missing from older runs, which trained
-    without it; a field that two runs record with different values means two configs under one name.
+    A field that two runs record with different values, or that one records and another not, means two configs
+    under one name.
     """
     configs = [{k: v for k, v in e["config"].items() if k != "seed"} for e in runs]
-    shared = set.intersection(*(set(c) for c in configs)) if configs else set()
-    differ = sorted(k for k in shared if len({repr(c[k]) for c in configs}) > 1)
+    first = configs[0] if configs else {}
+    differ = sorted({k for c in configs for k in set(c) ^ set(first)}
+                    | {k for c in configs for k in set(c) & set(first) if c[k] != first[k]})
     if differ:
         raise ValueError(f"{name}: its runs recorded different configs, in {differ}; expected one config")
 
@@ -760,8 +759,8 @@ def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
     a, s = aggregates(runs), summarise(runs)
     bests = sorted(e["best_mean100"] for e in runs if e["solved_episode"] is None)
     solved_minutes = [e["solved_minutes"] for e in runs if e["solved_minutes"] is not None]
-    cpus = sorted({cpu_name(e["machine"]) for e in runs})
-    cores = sorted({e["machine"].split(", ")[1] for e in runs})
+    cpus = sorted({cpu_name(e["cpu"]) for e in runs})
+    cores = sorted({f"{e['cores']} cores" for e in runs})
     never, cut_off = unsolved_kinds(runs)
     return {f"{tag}_{name}": value for name, value in dict(
         runs=str(a["runs"]), seeds=_seeds_text(runs), solved=str(a["solved"]), budget=str(s["budget"]),
@@ -814,7 +813,7 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     ms = {r["what"].removeprefix("ms an update, "): r for r in e["rows"]}
     default = ms["default config (baseline: the baseline checkout)"]
     floor = ms["default config (baseline: its matrix products alone, a floor)"]
-    made.update(speed_commit=e["commit"][:7], speed_baseline=e["baseline"][:7], speed_machine=cpu_name(e["machine"]),
+    made.update(speed_commit=e["commit"][:7], speed_baseline=e["baseline"][:7], speed_machine=cpu_name(e["cpu"]),
                 speed_ratio=f"{default['ratio']:.2f}", speed_ours=f"{default['ours']:.2f}",
                 speed_before=f"{default['baseline']:.2f}",
                 speed_ddpg_ratio=f"{ms['ddpg config (baseline: the baseline checkout)']['ratio']:.2f}",
@@ -998,8 +997,8 @@ def figures(data: dict) -> dict[str, str]:
                 nb_controller=f"{nb['controller_mean']:.2f}", nb_seed=str(nb["seed"]),
                 nb_updates=str(cfg["learn_updates"]), nb_batch=str(cfg["batch_size"]),
                 nb_every=str(cfg["learn_every"]), nb_solved=str(nb["solved_episode"]),
-                nb_minutes=f"{nb['solved_minutes']:.2f}", nb_cpu=cpu_name(nb["machine"]),
-                nb_threads=_threads(nb["machine"]), nb_checkpoint=str(nb["checkpoint_episode"]),
+                nb_minutes=f"{nb['solved_minutes']:.2f}", nb_cpu=cpu_name(nb["cpu"]),
+                nb_threads=_threads(nb["threads"]), nb_checkpoint=str(nb["checkpoint_episode"]),
                 nb_selection=f"{best[1]:.2f}", nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
                 nb_eval_episodes=str(nb["eval_episodes"]))
     # How the evaluation seeds compare with the published results, and where the notebook's run falls among them.
@@ -1008,9 +1007,9 @@ def figures(data: dict) -> dict[str, str]:
                                      for e in runs))
     # The notebook's seed with another thread count: another run.
     other = [e for e in _runs(data, DEFAULT_1ARM)
-             if e["seed"] == nb["seed"] and _threads(e["machine"]) != _threads(nb["machine"])]
+             if e["seed"] == nb["seed"] and _threads(e["threads"]) != _threads(nb["threads"])]
     if other:
-        made.update(nb_other_threads=_threads(other[0]["machine"]), nb_other_solved=str(other[0]["solved_episode"]))
+        made.update(nb_other_threads=_threads(other[0]["threads"]), nb_other_solved=str(other[0]["solved_episode"]))
     one = summarise(runs)
     original, best_public = OUTSIDE_FIGURES["original_solved"][0], OUTSIDE_FIGURES["best_public_1arm"][0]
     made.update(eval_1arm_median=fmt(one["median_episodes"]), eval_1arm_runs=str(one["runs"]),
@@ -1033,7 +1032,7 @@ def figures(data: dict) -> dict[str, str]:
     one = _row(env, lambda what: what == "one arm, steps/s (baseline: Reacher-v5)")
     vec = _row(env, lambda what: what.endswith("arms, arm-steps/s (baseline: Reacher-v5)"))
     made.update(env_one_vs_v5=f"{one['ratio']:.2f}", env_vec_vs_v5=f"{vec['ratio']:.2f}",
-                env_commit=env["commit"][:7], env_machine=cpu_name(env["machine"]),
+                env_commit=env["commit"][:7], env_machine=cpu_name(env["cpu"]),
                 env_episode_seconds=f"{R.MAX_EPISODE_STEPS / one['ours']:.2f}")
     made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
@@ -1072,7 +1071,7 @@ def figures(data: dict) -> dict[str, str]:
         made[f"rule_{short}_best100"] = f"{r['best100']:.2f}"
     made.update(page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
     diagnosed = {e["seed"]: e for e in _diagnosed(data)}
-    made.update(diagnose_machine=", ".join(sorted({cpu_name(e["machine"]) for e in diagnosed.values()})),
+    made.update(diagnose_machine=", ".join(sorted({cpu_name(e["cpu"]) for e in diagnosed.values()})),
                 diagnose_commit=", ".join(sorted({e["commit"][:7] for e in diagnosed.values()})),
                 diagnose_seeds=_seeds_text(list(diagnosed.values())))
     early = diagnose.WINDOWS[1][1]  # the first two windows: the start of learning
@@ -1087,7 +1086,7 @@ def figures(data: dict) -> dict[str, str]:
             before = data[f"eval/1arm/seed{seed}"]
             made[f"diagnose_{seed}_before_best"] = f"{before['best_mean100']:.2f}"
             made[f"diagnose_{seed}_before_solved"] = str(before["solved_episode"])
-            made["diagnose_before_machine"] = cpu_name(before["machine"])
+            made["diagnose_before_machine"] = cpu_name(before["cpu"])
         made[f"diagnose_{seed}_best"] = f"{e['best_mean100']:.2f}"
     for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
                                     if f"random_play/{p}" in data)]:

@@ -58,8 +58,9 @@ def main() -> None:
                      "weights": round(float(scores[inside].mean()), 2),
                      "controller": round(float(controller[inside].mean()), 2)})
     key = f"by_goal_speed/{os.path.relpath(os.path.abspath(args.actor), ROOT)}"
-    results.save_result(args.results, key, {"mean": round(float(scores.mean()), 2), "bins": bins,
-                                           "episodes": args.episodes, "seed": args.seed, **results.provenance()})
+    results.save_result(args.results, key, {"kind": "by_goal_speed", "mean": round(float(scores.mean()), 2),
+                                           "bins": bins, "episodes": args.episodes, "seed": args.seed,
+                                           **results.provenance()})
 
 
 if __name__ == "__main__":

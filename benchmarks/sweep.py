@@ -159,7 +159,7 @@ def main() -> None:
           f"interval {interval_text(a['median_ci'])}), IQM {fmt(a['iqm'])} ({interval_text(a['iqm_ci'])}), worst "
           f"{fmt(a['worst'])} (rliable)")
     print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
-          f"machines: {sorted({e['machine'] for e in entries})}")
+          f"machines: {sorted({results.machine_info(e) for e in entries})}")
     if elapsed is not None:
         # This sweep's own seeds only: --also runs ran in another sweep.
         rate = throughput(load_entries(data, run_keys(args.prefix, args.arms, args.label, args.seeds)),
@@ -168,7 +168,7 @@ def main() -> None:
               f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
               f"episodes per hour ({args.jobs} at a time)")
         results.save_result(args.results, harness_key(name, args.jobs, args.seeds),
-                            {**rate, "seeds": sorted(args.seeds), "arms": args.arms,
+                            {"kind": "harness", **rate, "seeds": sorted(args.seeds), "arms": args.arms,
                              **results.provenance(" ".join(["python benchmarks/sweep.py", *sys.argv[1:]]))})
     path = args.plot or os.path.join(ROOT, "runs", f"sweep_{args.arms}arm{args.label}.png")
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)

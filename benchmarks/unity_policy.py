@@ -226,8 +226,8 @@ def main(argv: Sequence[str] | None = None) -> None:
             scores = play_map(actor, dynamics, frame, args.arms, args.episodes, args.seed)
             key = f"transfer_map/{name}/{dynamics}"
         episode_means = scores.mean(axis=1)
-        entry = {"actor": os.path.basename(args.actor), "actor_sha256": digest, "dynamics": dynamics, "map": name,
-                 "arms": args.arms, "episodes": args.episodes, "seed": args.seed,
+        entry = {"kind": "transfer", "actor": os.path.basename(args.actor), "actor_sha256": digest,
+                 "dynamics": dynamics, "map": name, "arms": args.arms, "episodes": args.episodes, "seed": args.seed,
                  "mean": round(float(episode_means.mean()), 2), "std": round(float(episode_means.std()), 2),
                  "episode_means": [round(float(s), 3) for s in episode_means],
                  "scores": [[round(float(s), 2) for s in row] for row in scores],

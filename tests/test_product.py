@@ -19,6 +19,7 @@ import report_tables as rt
 
 import agent as A
 import reacher_env
+import results
 import training as T
 from model import Actor
 
@@ -106,10 +107,10 @@ REMOVED_FIELDS = {"n_step": 1}
 def config_mismatches(recorded: dict, want: dict) -> list[str]:
     """The fields where a run's recorded config differs from ``want`` (a config as results.json holds it).
 
-    Fields added since the run are not compared (it could not record them), so a new config field breaks no
-    record; a field removed since must have held the value today's code behaves as (:data:`REMOVED_FIELDS`).
+    Every field of ``want`` must be recorded; a field removed since must have held the value today's code
+    behaves as (:data:`REMOVED_FIELDS`).
     """
-    mismatches = []
+    mismatches = [f"{name} was not recorded" for name in want if name not in recorded]
     for name, value in recorded.items():
         expected = want[name] if name in want else REMOVED_FIELDS[name]
         if value != expected:
@@ -125,8 +126,8 @@ ENV_DEFAULTS = {"hand_obs": "shoulder", "goal_size": reacher_env.GOAL_SIZE, "goa
 def test_every_report_row_ran_the_config_it_names():
     """Each run a report row quotes trained with the config the row names, field by field as the run recorded it.
 
-    Fields added since a run are not compared (it could not record them); a field removed since must have held
-    the value today's code behaves as. The rows naming today's defaults name them with no field changed.
+    A field removed since a run must have held the value today's code behaves as. The rows naming today's
+    defaults name them with no field changed.
     """
 
 
@@ -139,11 +140,9 @@ def test_every_report_row_ran_the_config_it_names():
         for e in entries:
             assert not config_mismatches(e["config"], row.config(e["seed"])), (e["key"], row.name)
             assert e["arms"] == row.arms and e["dynamics"] == row.dynamics, e["key"]
-            assert e.get("achieved_at", "circle") == row.achieved_at, e["key"]
-            if e["key"].startswith("reproduce/"):
-                assert {k: e[k] for k in ENV_DEFAULTS} == {**ENV_DEFAULTS, **row.probe}, e["key"]
-            else:
-                assert e["critic"] == "paper" and not e["layer_norm"] and e["final_init"] == 3e-3, e["key"]
+            assert e["achieved_at"] == row.achieved_at, e["key"]
+            assert {k: e[k] for k in ENV_DEFAULTS} == {**ENV_DEFAULTS, **row.probe}, e["key"]
+            assert e["critic"] == "paper" and not e["layer_norm"] and e["final_init"] == 3e-3, e["key"]
     headline = (report_rows.EVAL_1ARM, report_rows.EVAL_20ARM, report_rows.DEFAULT_1ARM, report_rows.FINAL_20ARM)
     for row in headline:  # the headline's rows: today's defaults
         assert row.preset == "default" and not row.fields, row.name
@@ -186,7 +185,8 @@ def test_evaluation_seeds_chose_nothing_and_ran_once_on_one_machine():
         assert sorted(e["seed"] for e in entries) == list(report_rows.EVAL_SEEDS[arms]), row.name
         assert not tuned & set(report_rows.EVAL_SEEDS[arms]), row.name
         assert all(e["budget"] == EVAL_BUDGETS[arms] and not e["stopped"] for e in entries), row.name
-        assert len({e["machine"] for e in entries}) == 1, f"{row.name}: minutes compare within one machine"
+        machines = {tuple(e[name] for name in results.MACHINE) for e in entries}
+        assert len(machines) == 1, f"{row.name}: minutes compare within one machine"
         assert all(e["key"].startswith("eval/") for e in entries)
 
 
@@ -253,13 +253,13 @@ def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
 
 
 @pytest.mark.audit
-def test_results_entries_carry_their_provenance():
+def test_results_entries_are_of_their_kinds_fields_with_their_provenance():
+    """Every entry has its kind's fields (``results.KINDS``) and provenance, and no other: no reader fills one in."""
     for key, entry in RESULTS.items():
-        if key == "archive":
+        if key == "archive":  # earlier sessions' runs, in the shapes those sessions left
             assert entry["note"] and all("added_in_commit" in e and "typed_in" in e for e in entry["runs"].values())
             continue
-        for name in ("command", "commit", "date", "machine"):
-            assert entry.get(name), f"{key} lacks {name}"
+        assert results.kind_problems(entry) == [], key
         assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", entry["commit"]), (key, entry["commit"])
 
 

@@ -22,10 +22,15 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_provenance_names_command_commit_date_and_machine():
+    import torch
+
     p = results.provenance("python x.py --seed 3")
-    assert p["command"] == "python x.py --seed 3"
+    assert set(p) == set(results.PROVENANCE) and p["command"] == "python x.py --seed 3"
     assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", p["commit"])
-    assert re.fullmatch(r"\d{4}-\d\d-\d\d", p["date"]) and "cores" in p["machine"]
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d", p["date"])
+    assert p["cpu"] and p["cores"] >= 1 and p["threads"] == torch.get_num_threads() and p["torch"] == torch.__version__
+    assert results.machine_info(p) == results.machine_info() == \
+        f"{p['cpu']}, {p['cores']} cores, torch {p['torch']} with {p['threads']} threads"
 
 
 def test_provenance_records_the_commit_the_process_started_on(monkeypatch):
@@ -35,15 +40,40 @@ def test_provenance_records_the_commit_the_process_started_on(monkeypatch):
     assert results.provenance("cmd")["commit"] == started == results.LOADED_COMMIT
 
 
-def test_save_result_refuses_an_entry_without_provenance_and_keeps_other_keys(tmp_path):
+def probe_entry(**fields) -> dict:
+    """An entry of the ``dynamics`` kind, with its provenance, ``fields`` over it."""
+    return {"kind": "dynamics", "dynamics": "damped", "eval_seed": 0, "policies": {}, **results.provenance("cmd"),
+            **fields}
+
+
+def test_save_result_refuses_an_entry_not_of_its_kinds_fields_and_keeps_other_keys(tmp_path):
     path = tmp_path / "r.json"
-    results.save_result(path, "a", {"x": 1, **results.provenance("cmd a")})
-    with pytest.raises(ValueError, match="commit"):
-        results.save_result(path, "b", {"x": 2, "command": "cmd b"})
-    results.save_result(path, "c", {"x": 3, **results.provenance("cmd c")})
+    results.save_result(path, "a", probe_entry(eval_seed=1))
+    bad = {"no provenance": ({k: v for k, v in probe_entry().items() if k != "commit"}, "lacks 'commit'"),
+           "a field missing": ({k: v for k, v in probe_entry().items() if k != "policies"}, "lacks 'policies'"),
+           "a field of no kind": (probe_entry(colour="red"), "'colour' is no field"),
+           "no kind": ({k: v for k, v in probe_entry().items() if k != "kind"}, "kind None"),
+           "an unknown kind": (probe_entry(kind="colours"), "kind 'colours'")}
+    for name, (entry, message) in bad.items():
+        with pytest.raises(ValueError, match=message):
+            results.save_result(path, name, entry)
+    results.save_result(path, "c", probe_entry(eval_seed=3))
     data = json.loads(path.read_text())
-    assert set(data) == {"a", "c"} and data["a"]["x"] == 1
+    assert set(data) == {"a", "c"} and data["a"]["eval_seed"] == 1
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_every_entry_of_a_kind_has_that_kinds_fields():
+    """The audit's check (``results.kind_problems``) fails on an entry of any kind that lacks one of its fields."""
+    result = T.TrainResult(scores=[1.0], means=[1.0], times=[1.0], wall_time=1.0)
+    entries = {"run": results.run_entry(result, A.DDPGConfig(), seed=0, arms=1, budget=1, dynamics="damped",
+                                        command="x")}
+    for kind, fields in results.KINDS.items():
+        entry = entries.get(kind) or {"kind": kind, **dict.fromkeys(fields, 0), **results.provenance("x")}
+        assert results.kind_problems(entry) == [], kind
+        for name in (*fields, *results.PROVENANCE):
+            lacking = {k: v for k, v in entry.items() if k != name}
+            assert results.kind_problems(lacking) == [f"a {kind} entry lacks {name!r}"], (kind, name)
 
 
 def test_train_result_entry_is_plain_json():
@@ -186,14 +216,17 @@ def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration
         "| 10 | solved at 110 | not in 200 (best trailing mean 15.52) | - |"]
 
 
-def test_one_config_check_allows_a_field_older_runs_lack_and_refuses_two_values():
+def test_one_config_check_allows_another_seed_and_refuses_another_value_or_field():
     import report_tables
 
-    old, new = {"config": {"seed": 1, "batch_size": 128}}, {"config": {"seed": 2, "batch_size": 128, "penalty": 0.0}}
-    report_tables._check_one_config([old, new], "ctl")  # the seed and a field the old run lacks are no difference
-    other = {"config": {"seed": 3, "batch_size": 256, "penalty": 0.0}}
+    one, two = {"config": {"seed": 1, "batch_size": 128}}, {"config": {"seed": 2, "batch_size": 128}}
+    report_tables._check_one_config([one, two], "ctl")  # the seed is no difference
+    other = {"config": {"seed": 3, "batch_size": 256}}
     with pytest.raises(ValueError, match=r"ctl: .*\['batch_size'\]"):
-        report_tables._check_one_config([old, new, other], "ctl")
+        report_tables._check_one_config([one, two, other], "ctl")
+    more = {"config": {"seed": 4, "batch_size": 128, "penalty": 0.0}}
+    with pytest.raises(ValueError, match=r"ctl: .*\['penalty'\]"):
+        report_tables._check_one_config([one, more], "ctl")
 
 
 def test_runs_group_by_commit_in_seed_order():
@@ -243,12 +276,11 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
 def test_sweep_table_names_the_cpu_of_each_row_and_counts_runs_per_cpu_where_they_differ():
     import report_tables
 
-    amd, xeon = "AMD EPYC, 2 cores, torch 2.13.0+cpu with 1 threads", \
-        "Intel(R) Xeon(R) Processor, 2 cores, torch 2.13.0+cpu with 1 threads"
+    amd, xeon = "AMD EPYC", "Intel(R) Xeon(R) Processor"
     assert report_tables.cpu_name(amd) == "AMD EPYC" and report_tables.cpu_name(xeon) == "Intel Xeon"
-    data = {f"a/seed{i}": dict(run(i, 120 + i, 10.0), machine=amd) for i in range(2)}
-    data.update({"b/seed0": dict(run(0, 130, 5.0), machine=xeon), "b/seed1": dict(run(1, 140, 6.0), machine=amd),
-                 "b/seed2": dict(run(2, 150, 7.0), machine=amd)})
+    data = {f"a/seed{i}": dict(run(i, 120 + i, 10.0), cpu=amd) for i in range(2)}
+    data.update({"b/seed0": dict(run(0, 130, 5.0), cpu=xeon), "b/seed1": dict(run(1, 140, 6.0), cpu=amd),
+                 "b/seed2": dict(run(2, 150, 7.0), cpu=amd)})
     Row = report_tables.Row
     rows = report_tables.sweep_table(data, [Row("A", ["a/seed0", "a/seed1"]),
                                             Row("B", ["b/seed0", "b/seed1", "b/seed2"])]).splitlines()
@@ -368,19 +400,21 @@ def test_run_entry_is_the_one_writer_of_a_runs_record():
     assert entry["config"]["seed"] == 3 and entry["scores"] == [1.0, 2.0] and entry["command"] == "python x.py"
     assert (entry["eval_mean"], entry["eval_std"], entry["eval_episodes"], entry["eval_weights"]) == (31.0, 1.0, 2,
                                                                                                     "final")
-    assert all(entry[name] for name in results.PROVENANCE)
+    assert all(entry[name] for name in results.PROVENANCE) and results.kind_problems(entry) == []
     json.dumps(entry)  # plain JSON
     with pytest.raises(ValueError, match="eval_weights"):
         results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="x",
                           evaluation=np.array([1.0]), eval_weights="best", eval_seed=0)
     no_eval = results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="x")
-    assert "eval_mean" not in no_eval and "eval_weights" not in no_eval
+    assert set(no_eval) == set(entry) and no_eval["eval_mean"] is None and no_eval["eval_weights"] is None
+    with pytest.raises(TypeError, match="colour"):  # a field of no kind: the record is closed
+        results.run_entry(result, cfg, seed=3, arms=1, budget=200, dynamics="damped", command="x", colour="red")
 
 
 @pytest.mark.audit
 def test_every_greedy_evaluation_names_the_weights_it_scored():
     data = json.loads((ROOT / "results.json").read_text())
-    evaluated = {k: e for k, e in data.items() if isinstance(e, dict) and "eval_mean" in e}
+    evaluated = {k: e for k, e in data.items() if k != "archive" and e["kind"] == "run" and e["eval_mean"] is not None}
     assert evaluated and all(e["eval_weights"] in results.EVAL_WEIGHTS for e in evaluated.values())
     assert evaluated["notebook"]["eval_weights"] == "checkpoint"
     assert all(e["eval_weights"] == "final" for k, e in evaluated.items() if "bench_solve" in e["command"])
@@ -391,7 +425,7 @@ def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_
 
     def entry(seed, solved, minutes, episodes=200):
         return dict(run(seed, solved, minutes), episodes_run=episodes, wall_minutes=episodes * 0.05,
-                    machine="AMD EPYC, 2 cores", eval_mean=30.0)
+                    cpu="AMD EPYC", eval_mean=30.0)
 
     # unsolved at the whole budget: its own minutes when it ran out, scaled up when it stopped early
     assert list(rt.minutes_to_solve([entry(0, 150, 7.0), entry(1, None, None), entry(2, None, None, 100)])) \
@@ -434,11 +468,10 @@ def test_seeds_read_as_ranges_where_three_or_more_run_on():
     assert text(0, 1, 3, 5, 6, 7) == "0, 1, 3, 5-7"
 
 
-def test_thread_counts_read_from_a_machine_line():
+def test_thread_counts_read_as_a_sentence_says_them():
     import report_tables as rt
 
-    assert rt._threads("AMD EPYC, 2 cores, torch 2.13.0+cpu with 1 threads") == "1 thread"
-    assert rt._threads("Intel(R) Xeon(R) Processor, 2 cores, torch 2.13.0+cpu with 2 threads") == "2 threads"
+    assert rt._threads(1) == "1 thread" and rt._threads(2) == "2 threads"
 
 
 def test_the_headline_gives_a_row_on_several_machines_its_cost_on_each():
@@ -447,11 +480,11 @@ def test_the_headline_gives_a_row_on_several_machines_its_cost_on_each():
 
     def entry(seed, cpu, minutes):
         return dict(run(seed, 100, minutes), episodes_run=100, wall_minutes=minutes, best_mean100=30.1,
-                    machine=f"{cpu}, 2 cores, torch 2.13.0+cpu with 1 threads")
+                    cpu=cpu)
 
     data = {f"r/seed{s}": entry(s, "AMD EPYC", 20.0) for s in range(3)}
     data.update({f"r/seed{s}": entry(s, "Intel(R) Xeon(R) Processor", 10.0) for s in range(3, 5)})
-    one = {k: v for k, v in data.items() if "EPYC" in v["machine"]}
+    one = {k: v for k, v in data.items() if "EPYC" in v["cpu"]}
     mixed, single = report_rows.Row("mixed", list(data)), report_rows.Row("one", list(one))
     cells = [line.split(" | ") for line in rt.aggregate_table(data, [mixed, single]).splitlines()[2:]]
     assert cells[0][-3:] == ["12.00; 6.00", "20.0; 10.0", "AMD EPYC (3 runs); Intel Xeon (2 runs) |"]

@@ -10,6 +10,7 @@ import torch
 import unity_policy
 
 import reacher_env
+import results
 import unity_env
 
 
@@ -58,7 +59,7 @@ def test_the_benchmark_plays_through_the_facade_and_records_each_dynamics(tmp_pa
     for dynamics in reacher_env.DYNAMICS:
         entry = data[f"transfer/{dynamics}"]
         assert entry["command"].startswith("python benchmarks/unity_policy.py --actor")
-        assert entry["commit"] and entry["date"] and entry["machine"]
+        assert results.kind_problems(entry) == [] and entry["kind"] == "transfer" and entry["map"] == "facade"
         scores = np.array(entry["scores"])
         assert scores.shape == (2, 2) and ((scores >= 0) & (scores <= reacher_env.MAX_EPISODE_REWARD)).all()
         assert entry["mean"] == pytest.approx(scores.mean(), abs=0.01)
