@@ -18,8 +18,8 @@ import os
 import signal
 import sys
 
-import gymnasium as gym
 import torch
+from records import EVAL_SEED, make_env
 
 import agent as A
 import model
@@ -28,15 +28,6 @@ import results
 import training as T
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-EVAL_SEED = 10_000
-"""Reset seed of the first greedy evaluation episode (the notebook's)."""
-
-
-def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
-    if arms == 1:
-        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
-    return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
-                        dynamics=dynamics)
 
 
 def main() -> None:

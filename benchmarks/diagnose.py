@@ -30,7 +30,7 @@ from collections.abc import Callable
 
 import numpy as np
 import torch
-from bench_solve import EVAL_SEED, make_env
+from records import EVAL_SEED, make_env
 
 import agent as A
 import reacher_env

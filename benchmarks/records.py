@@ -1,8 +1,10 @@
-"""Reading the results file: runs by key, their summaries, rliable's aggregates and the report's formatters.
+"""What the benchmark scripts and the report share: the env a run trains on, and reading the results file.
 
-The one home for what the seed harness (``sweep.py``) and the report (``report_tables.py``) both read off
-``results.json``. An unsolved run counts as beyond its budget, never as a number: its solve episode is inf,
-and a median or an interval bound that reaches one is "> budget".
+The env (:func:`make_env`) and the first evaluation seed of every training benchmark; and what the seed
+harness (``sweep.py``) and the report (``report_tables.py``) both read off ``results.json``: runs by key,
+their summaries, rliable's aggregates and the report's formatters. An unsolved run counts as beyond its
+budget, never as a number: its solve episode is inf, and a median or an interval bound that reaches one is
+"> budget".
 """
 
 from __future__ import annotations
@@ -12,7 +14,22 @@ import math
 import warnings
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+
+import reacher_env
+
+EVAL_SEED = 10_000
+"""Reset seed of the first greedy evaluation episode (the notebook's)."""
+
+
+def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
+    """The arm a benchmark trains on: one env, or a vector env of ``arms`` arms."""
+    if arms == 1:
+        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
+                        dynamics=dynamics)
+
 
 NEVER_LEARNT_BELOW = 10.0
 """A run that did not solve "never learnt" if its best trailing mean stayed under this (a third of the bar);

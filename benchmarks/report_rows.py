@@ -12,8 +12,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from course import VARIANTS, run_key
 from records import run_keys
-from reproduce_report import VARIANTS, run_key
 
 import agent
 
