@@ -18,7 +18,6 @@ each run recorded. After new runs:
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -27,9 +26,8 @@ from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
-import diagnose
 import numpy as np
-from random_play import FIT_LEVEL, PUBLIC_RANDOM
+from course import COURSE_RECIPES, FIT_LEVEL, PUBLIC_RANDOM
 from records import (
     NEVER_LEARNT_BELOW,
     aggregates,
@@ -37,7 +35,6 @@ from records import (
     fmt,
     interval_text,
     load_entries,
-    never_learnt,
     solve_episodes,
     summarise,
     summary_row,
@@ -46,14 +43,11 @@ from records import (
 from report_rows import (
     ABLATIONS,
     ABLATIONS_20ARM,
-    CHEAPER_UNITY_1ARM,
-    CHOICE_AT_HAND,
     CHOICE_BUDGET,
     CHOICE_CHEAPER,
     CHOICE_CONTROL,
     CHOICE_MIN_SEEDS,
     CHOICE_PERCENTILE,
-    CHOICE_SATURATION,
     CHOICE_SEEDS,
     CHOICE_SOLVED_SHARE,
     CHOICES,
@@ -61,23 +55,13 @@ from report_rows import (
     EVAL_1ARM,
     EVAL_20ARM,
     EVAL_CHEAPER_1ARM,
-    EVAL_SEEDS100_20ARM,
     FINAL_20ARM,
-    GOAL_PROBE,
-    HAND_PROBE,
-    ONE_CRITIC_1ARM,
     ORIGINAL_CURVE,
-    PROBE_EPISODES,
-    PROBES,
     REPORT_PRESET,
-    REPORT_PRESET_PROBES,
     REPRODUCE,
     SCHEDULE_5X256,
     SCHEDULE_20ARM,
     STILL_LONG,
-    STILL_PROBE,
-    TD3_1ARM,
-    TEMPLATE_PROBES,
     TEMPLATE_TABLE,
     TEMPLATE_TEXT,
     TEMPLATE_UNITY,
@@ -112,8 +96,6 @@ BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read fr
 
 def course_rows(data: dict) -> list[Row]:
     """One row per course recipe and dynamics with runs recorded (reproduce/<variant>/<dynamics>/seed<N>)."""
-    from reproduce_report import COURSE_RECIPES
-
     rows = []
     for variant in COURSE_VARIANTS:
         recipe = COURSE_RECIPES[variant]
@@ -148,11 +130,6 @@ PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": ("Unity's arm with 
                   "damped:joint_damping=40": ("the damped arm with hinge damping 40", "damping40")}
 """The dynamics probed between the damped arm and Unity's (does the benchmark recipe learn on any?), chosen
 because random play on them fits the public figures: each spec's name in the report and in figure names."""
-
-
-def _short(dynamics: str) -> str:
-    """A dynamics' name in figure names: its key, or a probe's short name."""
-    return PHYSICS_PROBES[dynamics][1] if dynamics in PHYSICS_PROBES else dynamics
 
 
 def _seed_keys(data: dict, prefix: str) -> list[str]:
@@ -191,7 +168,8 @@ def physics_rows(data: dict) -> list[dict]:
 def physics_rule_table(data: dict) -> str:
     """Section 5's decision: per dynamics, the benchmark recipe by episode 100, random play's fit, the controller."""
     lines = [f"| dynamics | benchmark seeds | scoring {PHYSICS_RULE_SCORE:g} by episode {PHYSICS_RULE_EPISODE} "
-             "| best episode by then | random play fits | controller | meets all three |", "|---" * 7 + "|"]
+             f"| best episode by then | random play fits | controller (at least {PHYSICS_RULE_CONTROLLER:g}) "
+             "| meets all three |", "|---" * 7 + "|"]
     for r in physics_rows(data):
         fit = r["random"]["fit"]["1"] if r["random"] else None
         fits = f"{'yes' if r['b'] else 'no'} ({fit['p_low']:.2f}, {fit['p_high']:.2f})" if fit else "-"
@@ -225,7 +203,7 @@ def transfer_table(data: dict) -> str:
 def random_play_table(data: dict) -> str:
     """Section 5: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
     lines = ["| random play | episodes | mean | median | 90th percentile | max | P(ten as low as the public) "
-             "| P(ten as high) | fits |", "|---" * 9 + "|"]
+             f"| P(ten as high) | fits (both at least {FIT_LEVEL:g}) |", "|---" * 9 + "|"]
     for dynamics in (d for d in reacher_env.DYNAMICS if f"random_play/{d}" in data):  # those random_play.py ran on
         e = data[f"random_play/{dynamics}"]
         s, fit = np.asarray(e["scores"]), e["fit"]["1"]
@@ -309,24 +287,6 @@ def per_seed_table(data: dict, row: Row) -> str:
     return "\n".join(lines)
 
 
-def harness_table(data: dict) -> str:
-    """The sweeps' throughput (``harness/...``): seeds at once, episodes and seed-hours per hour of wall time."""
-    lines = ["| sweep (`results.json` key) | seeds at once | seeds | episodes | wall hours | episodes per hour "
-             "| seed-hours per hour | episodes per hour vs one seed at a time |", "|---|---|---|---|---|---|---|---|"]
-    keys = sorted(k for k in data if k.startswith("harness/"))
-    # A sweep of one seed at a time (on two threads) over the same seeds and arms, where one ran.
-    alone = {(tuple(data[k]["seeds"]), data[k]["arms"], data[k]["episodes"]): data[k]["episodes_per_hour"]
-             for k in keys if data[k]["jobs"] == 1}
-    for key in keys:
-        e = data[key]
-        base = alone.get((tuple(e["seeds"]), e["arms"], e["episodes"]))
-        ratio = f"{e['episodes_per_hour'] / base:.2f}x" if base else "-"
-        lines.append(f"| `{key}` | {e['jobs']} | {', '.join(map(str, e['seeds']))} | {e['episodes']} "
-                     f"| {e['elapsed_hours']:.3f} | {e['episodes_per_hour']:.0f} | {e['seed_hours_per_hour']:.2f} "
-                     f"| {ratio} |")
-    return "\n".join(lines)
-
-
 def paired_table(data: dict, columns: list[Row]) -> str:
     """One row per seed of the first column's runs, one column per configuration: its solving episode or best mean."""
     runs = [{e["seed"]: e for e in load_entries(data, [k for k in c.keys if _has(data, k)])} for c in columns]
@@ -350,106 +310,6 @@ def _mean_at(trailing: np.ndarray, episode: int) -> str:
     return f"{trailing[episode - 1]:.2f}" if len(trailing) >= episode else "-"
 
 
-def curve_table(data: dict, rows: list[Row], at: tuple[int, ...] = (50, 100, 150, 200)) -> str:
-    """Each run's trailing-100 mean at a few episodes (a run stopped by hand included, flagged), and its outcome."""
-    head = " | ".join(f"mean at {a}" for a in at)
-    lines = [f"| run (`results.json` key) | {head} | outcome |", "|---" * (len(at) + 2) + "|"]
-    for name, keys in ((r.name, r.keys) for r in rows):
-        for e in sorted(load_entries(data, [k for k in keys if _has(data, k)]), key=lambda e: e["seed"]):
-            trailing = trailing_means(e["scores"])
-            cells = " | ".join(_mean_at(trailing, a) for a in at)
-            if e["solved_episode"] is not None:
-                outcome = f"solved at {e['solved_episode']}"
-            elif e.get("stopped"):
-                outcome = f"stopped by hand at {e['episodes_run']} of {e['budget']}"
-            else:
-                outcome = f"not solved in {e['episodes_run']}"
-            lines.append(f"| {name}: `{e['key']}` | {cells} | {outcome} |")
-    return "\n".join(lines)
-
-
-def sb3_table(data: dict) -> str:
-    """SB3's TD3 and DDPG (archived runs of an earlier session): minutes, 10-episode means, trailing mean."""
-    runs = data["archive"]["runs"]
-    lines = ["| run (`results.json` key) | minutes for 150 episodes | episodes 41-50 / 91-100 / 141-150 "
-             "| trailing-100 mean at 150 |", "|---|---|---|---|"]
-    for key in ("sb3/TD3/seed0", "sb3/DDPG/seed0"):
-        s = np.asarray(runs[key]["scores"])
-        lines.append(f"| `archive/runs/{key}` | {runs[key]['wall_minutes']:.1f} | {s[40:50].mean():.2f} / "
-                     f"{s[90:100].mean():.2f} / {s[140:150].mean():.2f} | {s[-100:].mean():.2f} |")
-    return "\n".join(lines)
-
-
-def speed_table(data: dict) -> str:
-    """The speed benchmarks' recorded figures (bench_env and bench_learner)."""
-    lines = ["| benchmark (`results.json` key) | ours | baseline | ratio | machine |", "|---|---|---|---|---|"]
-    for key in sorted(k for k in data if k.startswith("speed/")):
-        e = data[key]
-        for row in e["rows"]:
-            lines.append(f"| `{key}`: {row['what']} | {row['ours']} | {row['baseline']} | {row['ratio']} "
-                         f"| {cpu_name(e['machine'])} |")
-    return "\n".join(lines)
-
-
-def budget_table(data: dict) -> str:
-    """bench_budget.py's records: a training episode's seconds per configuration, and the episodes a target affords."""
-    lines = ["| `results.json` key | configuration | updates an episode | seconds an episode | vs the default "
-             "| episodes in the target's minutes |", "|---|---|---|---|---|---|"]
-    for key in sorted((k for k in data if k.startswith("budget/")), key=lambda k: data[k]["arms"]):
-        e = data[key]
-        for row in e["rows"]:
-            lines.append(f"| `{key}` | {row['variant']} | {row['updates_an_episode']:,} "
-                         f"| {row['seconds']:.2f} | {row['ratio']:.2f}x "
-                         f"| {row['affordable_episodes']} in {e['target_minutes']:g} |")
-    return "\n".join(lines)
-
-
-def archive_table(data: dict) -> str:
-    """Runs of earlier sessions written by code (not typed in): what differed from today's ``ddpg`` preset, outcome."""
-    lines = ["| run (`archive/runs/...`) | arms | differs from the `ddpg` preset | episodes 41-50 / 91-100 "
-             "| outcome |", "|---|---|---|---|---|"]
-    for key, e in sorted(data["archive"]["runs"].items()):
-        if e["typed_in"] or "config" not in e or not e.get("scores"):
-            continue
-        base = dataclasses.asdict(agent.DDPGConfig.for_arms(e["arms"], "ddpg", seed=e["seed"]))
-        diff = [f"{k}={v}" for k, v in sorted(e["config"].items()) if k in base and base[k] != _plain(v, base[k])]
-        if e.get("critic", "paper") != "paper":
-            diff.append(f"critic={e['critic']}")
-        if e.get("final_init", 3e-3) != 3e-3:
-            diff.append(f"final_init={e['final_init']}")
-        s = np.asarray(e["scores"])
-        blocks = " / ".join(f"{s[a:a + 10].mean():.2f}" if len(s) >= a + 10 else "-" for a in (40, 90))
-        best = trailing_means(s).max()
-        outcome = (f"solved at {e['solved_episode']}" if e["solved_episode"] is not None
-                   else f"not solved in {len(s)} (best trailing mean {best:.2f})")
-        lines.append(f"| `{key}` | {e['arms']} | {', '.join(diff) or 'nothing'} | {blocks} | {outcome} |")
-    return "\n".join(lines)
-
-
-def _plain(value: object, like: object) -> object:
-    """A JSON value as the config field's type (JSON has lists where the config has tuples)."""
-    return tuple(value) if isinstance(like, tuple) and isinstance(value, list) else value
-
-
-def by_goal_table(data: dict) -> str:
-    """score_by_goal.py's records: greedy scores by the goal's speed, beside the controller's."""
-    lines = ["| weights (`results.json` key) | goal speed u, degrees a tick | episodes | weights | controller |",
-             "|---|---|---|---|---|"]
-    for key in sorted(k for k in data if k.startswith("by_goal_speed/")):
-        for b in data[key]["bins"]:
-            lines.append(f"| `{key}` | {b['speeds'][0]:+.1f} to {b['speeds'][1]:+.1f} | {b['episodes']} "
-                         f"| {b['weights']:.2f} | {b['controller']:.2f} |")
-    return "\n".join(lines)
-
-
-def reproduce_table(data: dict) -> str:
-    """Each reproduction run's trailing-100 mean at episodes 100, 200 and 264, beside the original report's."""
-    at = tuple(ORIGINAL_CURVE)
-    lines = curve_table(data, [*REPRODUCE, REPORT_PRESET], at=at).splitlines()
-    original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
-    return "\n".join([*lines, f"| the original report, on the Unity arm (one run) | {original} | solved at 264 |"])
-
-
 def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(ORIGINAL_CURVE)
@@ -469,72 +329,34 @@ def reproduce_summary_table(data: dict) -> str:
     return "\n".join([*lines, f"| the original report, Unity arm | one run | {original} | at 264 |"])
 
 
-def _probe_stats(runs: list[dict]) -> dict[str, list[float]]:
-    """Each run's mean score over the probes' episodes, over their first 10 and over their last 10 (by seed)."""
-    scores = [np.asarray(e["scores"][:PROBE_EPISODES]) for e in sorted(runs, key=lambda e: e["seed"])]
-    if any(len(s) < PROBE_EPISODES for s in scores):
-        raise ValueError(f"a probe's run has fewer than {PROBE_EPISODES} episodes: {[len(s) for s in scores]}")
-    return {"mean": [s.mean() for s in scores], "first10": [s[:10].mean() for s in scores],
-            "last10": [s[-10:].mean() for s in scores]}
 
-
-def template_probe_table(data: dict) -> str:
-    """Appendix B: each probe of the template beside the text's reading, over the same seeds' first episodes."""
-    n = PROBE_EPISODES
-    lines = [f"| run | seeds | mean of episodes 1-{n} | of episodes 1-10 | of episodes {n - 9}-{n} |",
-             "|---|---|---|---|---|"]
-    for row in [TEMPLATE_TEXT, *TEMPLATE_PROBES]:
-        runs = _runs(data, row)
-        stats = _probe_stats(runs)
-        cells = [", ".join(f"{v:.2f}" for v in stats[name]) for name in ("mean", "first10", "last10")]
-        lines.append(f"| {row.name} | {_seeds_text(runs)} | {' | '.join(cells)} |")
-    return "\n".join(lines)
-
-
-def _diagnosed(data: dict) -> list[dict]:
-    """The runs of ``benchmarks/diagnose.py`` on one arm, by seed."""
-    return load_entries(data, _seed_keys(data, "diagnose/1arm/"))
+SCHEDULES = [Row(DEFAULT_1ARM.name, list(dict.fromkeys(DEFAULT_1ARM.keys + CHOICE_CONTROL.keys))),
+             Row(CHOICE_CHEAPER.name, list(dict.fromkeys(U5B256_1ARM.keys + CHOICE_CHEAPER.keys))),
+             EVAL_CHEAPER_1ARM]
+"""The appendix's schedule table: every seed the default's schedule and the cheaper one ran, and the cheaper
+one's evaluation before those seeds were tuning seeds."""
 
 
 def tables(data: dict) -> dict[str, str]:
     """Every table by name."""
     return {
         "config": agent.DDPGConfig().to_markdown(),
-        "by_goal": by_goal_table(data),
+        "algorithm": algorithm_text(),
         "headline": aggregate_table(data, [EVAL_1ARM, EVAL_20ARM, DEFAULT_1ARM, FINAL_20ARM]),
+        "transfer": transfer_table(data),
         "seeds_eval_1arm": per_seed_table(data, EVAL_1ARM),
         "seeds_eval_20arm": per_seed_table(data, EVAL_20ARM),
-        "schedule_seeds": paired_table(data, [DEFAULT_1ARM.seeds(*range(14)), U5B256_1ARM]),
         "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
         "seeds_20arm": per_seed_table(data, FINAL_20ARM),
+        "choice": choice_table(data),
+        "schedules": paired_table(data, SCHEDULES),
         "ablation": sweep_table(data, [DEFAULT_1ARM.seeds(*range(5)), *ABLATIONS,  # five seeds in each one-arm row
                                        FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in each twenty-arm row
-        # 264: the episode at which the original report's run solved the Unity arm.
-        "report_preset": curve_table(data, [REPORT_PRESET, *REPORT_PRESET_PROBES,
-                                            DEFAULT_1ARM.seeds(0, 1)],
-                                     at=(50, 100, 150, 200, 264, 300)),
-        "probes": sweep_table(data, PROBES),
-        "twin": sweep_table(data, [DEFAULT_1ARM.seeds(*range(14)), ONE_CRITIC_1ARM]),
-        "twin_seeds": paired_table(data, [DEFAULT_1ARM.seeds(*range(14)), ONE_CRITIC_1ARM, TD3_1ARM]),
-        "harness": harness_table(data),
-        "sb3": sb3_table(data),
-        "speed": speed_table(data),
-        "budget": budget_table(data),
-        "archive": archive_table(data),
-        "physics": physics_table(),
-        "dynamics": dynamics_table(data),
-        "reproduce": reproduce_table(data),
-        "reproduce_summary": reproduce_summary_table(data),
-        "template_probes": template_probe_table(data),
-        "course_recipes": course_table(data),
-        "diagnose": diagnose.summary_table(_diagnosed(data)),
-        "choice": choice_table(data),
-        "control_seeds": paired_table(data, [CHOICE_CONTROL, CHOICE_CHEAPER, EVAL_CHEAPER_1ARM]),
-        "algorithm": algorithm_text(),
-        "profile": profile_table(data),
-        "physics_rule": physics_rule_table(data),
+        "physics": reacher_env.differences_table(),
         "random_play": random_play_table(data),
-        "transfer": transfer_table(data),
+        "physics_rule": physics_rule_table(data),
+        "reproduce_summary": reproduce_summary_table(data),
+        "course_recipes": course_table(data),
     }
 
 
@@ -576,9 +398,11 @@ def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
 
 
 def choice_table(data: dict) -> str:
-    """Appendix D: issue 36's candidates on the tuning seeds, with the rule's figures."""
-    lines = [f"| configuration | seeds run | solved | median episodes (95% CI) | IQM (95% CI) "
-             f"| {CHOICE_PERCENTILE}th-percentile minutes | seconds an episode | machine | meets the rule |",
+    """Appendix A: the schedule's candidates on their tuning seeds, with the rule's conditions and figures."""
+    lines = [f"| configuration | seeds run | solved (the rule: {CHOICE_SOLVED_SHARE:.0%} of at least "
+             f"{CHOICE_MIN_SEEDS} seeds in {CHOICE_BUDGET} episodes) | median episodes (95% CI) | IQM (95% CI) "
+             f"| {CHOICE_PERCENTILE}th-percentile minutes (the rule: the smallest; unsolved at its budget's) "
+             "| seconds an episode | machine | meets the rule |",
              "|---" * 9 + "|"]
     for c in choice(data, CHOICES):
         runs = c["runs"]
@@ -595,8 +419,8 @@ def choice_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-def control_standing(cands: list[dict[str, Any]]) -> tuple[str, str]:
-    """Where the rule leaves the control on its runs so far: section 2's sentence and appendix D's.
+def control_standing(cands: list[dict[str, Any]]) -> str:
+    """Where the rule leaves the control on its runs so far, as section 2 says it.
 
     Args:
         cands: :func:`choice`'s candidates, ``CHOICE_CONTROL`` among them.
@@ -608,19 +432,12 @@ def control_standing(cands: list[dict[str, Any]]) -> tuple[str, str]:
     other = [c["row"].name for c in cands if c["chosen"] and c is not control]
     if other:
         raise ValueError(f"the rule now picks {other[0]!r}, not the control; the Report says it chose the control")
-    share, left = f"{control['share']:.0%}", len(CHOICE_SEEDS) - len(control["runs"])
-    if left:
-        return ("A rule stated before the runs chose it (appendix D).",
-                f"On all its runs so far it solved {share}, with {left} of the {len(CHOICE_SEEDS)} seeds still "
-                "to run; the choice table's last column applies the rule to the runs so far.")
+    if len(control["runs"]) < len(CHOICE_SEEDS):
+        return "A rule stated before the runs chose it (appendix A)."
     if control["chosen"]:
-        return ("A rule stated before the runs chose it, and still does on all its seeds (appendix D).",
-                f"On all {len(CHOICE_SEEDS)} seeds it solved {share}, at least the rule's "
-                f"{CHOICE_SOLVED_SHARE:.0%}, and the rule still picks it (the choice table's last column).")
+        return "A rule stated before the runs chose it, and still does on all its seeds (appendix A)."
     return (f"A rule stated before the runs chose it; on all {len(CHOICE_SEEDS)} seeds no candidate meets "
-            "the rule (appendix D).",
-            f"On all {len(CHOICE_SEEDS)} seeds it solved {share}, under the rule's {CHOICE_SOLVED_SHARE:.0%}: "
-            "applied to every tuning seed, the rule is met by no candidate (the choice table's last column).")
+            "the rule (appendix A).")
 
 
 def _runs(data: dict, row: Row) -> list[dict]:
@@ -677,36 +494,6 @@ def _solved(runs: list[dict]) -> int:
     return sum(e["solved_episode"] is not None for e in runs)
 
 
-def _beside(runs: list[dict], other: list[dict], name: str) -> str:
-    """Each run's outcome by seed, beside ``other``'s run of that seed (``name``'s) where there is one."""
-    other_of = {e["seed"]: e for e in other}
-    return "; ".join(f"{e['seed']}: {_outcome(e)}" + (f" ({name}: {_outcome(other_of[e['seed']])})"
-                                                      if e["seed"] in other_of else "")
-                     for e in sorted(runs, key=lambda e: e["seed"]))
-
-
-def _row(entry: dict, matches: Callable[[str], bool]) -> dict:
-    """The one row of a benchmark's entry whose ``what`` ``matches``; a clear error where none or several do."""
-    found = [r for r in entry["rows"] if matches(r["what"])]
-    if len(found) != 1:
-        raise ValueError(f"{entry['command']!r}: expected one matching row, found {len(found)} among "
-                         f"{[r['what'] for r in entry['rows']]}")
-    return found[0]
-
-
-def _check_one_config(runs: list[dict], name: str) -> None:
-    """Raises unless ``runs`` recorded one config, bar the seed, on the fields they all record.
-
-    A field that a later commit added (the saturation penalty's) is missing from older runs, which trained
-    without it; a field that two runs record with different values means two configs under one name.
-    """
-    configs = [{k: v for k, v in e["config"].items() if k != "seed"} for e in runs]
-    shared = set.intersection(*(set(c) for c in configs)) if configs else set()
-    differ = sorted(k for k in shared if len({repr(c[k]) for c in configs}) > 1)
-    if differ:
-        raise ValueError(f"{name}: its runs recorded different configs, in {differ}; expected one config")
-
-
 def _group(runs: list[dict], key: Callable[[dict], str]) -> dict[str, list[dict]]:
     """``runs`` grouped by ``key``, in the order each group first appears in ``runs``."""
     groups: dict[str, list[dict]] = {}
@@ -715,36 +502,9 @@ def _group(runs: list[dict], key: Callable[[dict], str]) -> dict[str, list[dict]
     return groups
 
 
-def _by_commit(runs: list[dict]) -> list[tuple[str, list[dict]]]:
-    """``runs`` grouped by the short commit they ran on, the group with the lowest seed first."""
-    return list(_group(sorted(runs, key=lambda e: e["seed"]), lambda e: e["commit"][:7]).items())
-
-
-def _outcome(run: dict) -> str:
-    """A run in a few words: "solved at N", or "not solved, best trailing mean X"."""
-    if run["solved_episode"] is not None:
-        return f"solved at {run['solved_episode']}"
-    return f"not solved, best trailing mean {run['best_mean100']:.2f}"
-
-
-def _unsolved_text(runs: list[dict]) -> str:
-    """The runs that did not solve, by seed, each "never learnt" or "cut off" with its best trailing mean."""
-    return ", ".join(f"{e['seed']} ({'never learnt' if never_learnt(e) else 'cut off'}, "
-                     f"best trailing mean {e['best_mean100']:.2f})"
-                     for e in sorted(runs, key=lambda e: e["seed"]) if e["solved_episode"] is None) or "-"
-
-
-def _best(runs: list[dict], episode: int) -> float:
-    """The highest trailing-100 mean at ``episode`` among ``runs``."""
-    return max(trailing_means(e["scores"])[episode - 1] for e in runs)
-
-
 def _span(values: list[float]) -> str:
     return f"{min(values):.2f} to {max(values):.2f}"
 
-
-COMPARE_AT = 200
-"""The episode at which section 5 compares the template's runs with the original's printed trailing mean."""
 
 
 TEMPLATE_STYLE = "ddpg config (baseline: the course template's style)"
@@ -775,41 +535,29 @@ def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
 
 
 def paragraph_figures(data: dict) -> dict[str, str]:
-    """The figures of the headline and of section 5's paragraphs (schedule, ablation, speed, reproduction)."""
+    """The figures of the headline, of section 2's schedule and of appendix A's paragraph on an update's cost."""
     made: dict[str, str] = {}
-    runs_of: dict[str, list[dict]] = {}  # each row's runs, by its tag
     c, cheap = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_5X256)
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
                 tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
     for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_CHEAPER_1ARM),
-                     ("before_20arm", EVAL_SEEDS100_20ARM), ("cheap04", U5B256_1ARM),
-                     ("default04", DEFAULT_1ARM.seeds(*range(5))), ("schedule_20arm", SCHEDULE_20ARM)):
-        runs_of[tag] = _runs(data, row)
-        made.update(row_figures(tag, runs_of[tag]))
+                     ("cheap04", U5B256_1ARM)):
+        made.update(row_figures(tag, _runs(data, row)))
     control = _runs_so_far(data, CHOICE_CONTROL)
-    before = {e["seed"]: e for e in runs_of["before_1arm"]}
+    before = {e["seed"]: e for e in _runs(data, EVAL_CHEAPER_1ARM)}
     # The control's seeds that the cheaper schedule's evaluation left unsolved, and those of them it solved.
     hard = [e for e in control if before[e["seed"]]["solved_episode"] is None]
-    rescued = [e for e in hard if e["solved_episode"] is not None]
     made.update(row_figures("choice_control", control), never_learnt_below=f"{NEVER_LEARNT_BELOW:g}",
-                choice_control_hard=str(len(hard)), choice_control_rescued_count=str(len(rescued)),
-                choice_control_rescued=_seeds_text(rescued) or "-",
-                choice_control_unsolved_seeds=_unsolved_text(control))
-    _check_one_config(control, CHOICE_CONTROL.name)  # the appendix says its commits trained one config
-    made["control_commits"] = "; ".join(f"{_seeds_text(group)} at {commit}" for commit, group in _by_commit(control))
-    made["choice_rule_said"], made["choice_control_standing"] = control_standing(choice(data, CHOICES))
-    # The schedule's cost: bench_budget timed both schedules side by side in one process.
+                choice_control_hard=str(len(hard)),
+                choice_control_rescued_count=str(sum(e["solved_episode"] is not None for e in hard)),
+                choice_rule_said=control_standing(choice(data, CHOICES)))
+    # The schedule's cost: the budget benchmark timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
     made.update(schedule_ratio=f"{now['seconds'] / cheaper['seconds']:.2f}",
                 budget_default_seconds=f"{now['seconds']:.2f}", budget_cheap_seconds=f"{cheaper['seconds']:.2f}")
-    # The ablation: each row's solved seeds, and the seed that stalled worst without either addition.
-    for tag, row in zip(("no_twin", "no_near", "no_either", "no_relabel", "no_addition"), ABLATIONS, strict=True):
-        made[f"{tag}_solved"] = str(_solved(_runs(data, row)))
-    stalled = min(_runs(data, ABLATIONS[2]), key=lambda e: e["best_mean100"])
-    made.update(no_either_stalled_seed=str(stalled["seed"]), no_either_stalled_best=f"{stalled['best_mean100']:.2f}")
-    # An update's cost (bench_learner) and the harness's throughput.
+    # An update's cost (the learner benchmark) and the harness's throughput.
     e = data[SPEED_KEY]
     ms = {r["what"].removeprefix("ms an update, "): r for r in e["rows"]}
     default = ms["default config (baseline: the baseline checkout)"]
@@ -827,77 +575,14 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     made.update(harness_episodes=str(h_after["episodes"] // 2), harness_after=f"{h_after['episodes_per_hour']:.0f}",
                 harness_before=f"{h_before['episodes_per_hour']:.0f}",
                 harness_ratio=f"{h_after['episodes_per_hour'] / h_before['episodes_per_hour']:.2f}")
-    # Does the original report reproduce: the template's runs, the report preset, the template's probes.
-    text, unity, table = (_runs(data, row) for row in REPRODUCE)
-    fixed = load_entries(data, REPORT_PRESET.keys)
-    made.update(template_runs=str(len(text + unity + table)), template_solved=str(_solved(text + unity + table)),
-                compare_at=str(COMPARE_AT), template_best_at=f"{_best(text + unity + table, COMPARE_AT):.2f}",
-                text_best_at=f"{_best(text, COMPARE_AT):.2f}", unity_best_at=f"{_best(unity, COMPARE_AT):.2f}",
-                table_best_at=f"{_best(table, COMPARE_AT):.2f}", original_at=f"{ORIGINAL_CURVE[COMPARE_AT]:.2f}",
-                report_preset_solved=str(_solved(fixed)), report_preset_runs=str(len(fixed)))
-    made.update(probe_figures(data))
     return made
 
 
-def probe_figures(data: dict) -> dict[str, str]:
-    """The figures of section 5's sentence on the template's probes, each beside the text's reading's."""
-    base = _runs(data, TEMPLATE_TEXT)  # the probes' seeds are its seeds (TEMPLATE_SEEDS), so their means pair
-    plain = _probe_stats(base)
-    hand, still, goal = (_probe_stats(_runs(data, row)) for row in (HAND_PROBE, STILL_PROBE, GOAL_PROBE))
-    still_long = _runs(data, STILL_LONG)
-    return dict(probe_seeds=_seeds_text(base), probe_length=str(PROBE_EPISODES),
-                probe_hand_mean=_span(hand["mean"]), probe_still_mean=_span(still["mean"]),
-                probe_plain_mean=_span(plain["mean"]), probe_original=f"{ORIGINAL_CURVE[PROBE_EPISODES]:.2f}",
-                still_long_solved=str(_solved(still_long)), still_long_runs=str(len(still_long)),
-                still_long_budget=str(min(e["budget"] for e in still_long)),
-                touch_radius=f"{reacher_env.touch_distance():g}",
-                probe_touch_radius=f"{reacher_env.touch_distance(GOAL_PROBE.probe['goal_size']):g}",
-                probe_goal_first10=_span(goal["first10"]), probe_plain_first10=_span(plain["first10"]))
-
-
 SPEED_KEY = "speed/learner_phases_1thread"
-
-
+"""The learner benchmark's record that appendix A quotes."""
 HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
     "harness/throughput/1arm_after/jobs2/seeds50-51"
 """The sweep harness on the same two seeds, before this schedule and code (an earlier commit's checkout) and after."""
-
-
-def profile_table(data: dict) -> str:
-    """The profile's top rows (torch.profiler), as a table."""
-    lines = ["| op | input shapes | calls an update | us an update | share |", "|---|---|---|---|---|"]
-    for r in data[SPEED_KEY]["profile"]:
-        lines.append(f"| `{r['op']}` | {r['shapes']} | {r['calls_per_update']:g} | {r['us_per_update']:.0f} "
-                     f"| {r['share']:.1%} |")
-    return "\n".join(lines)
-
-PROBE_POLICIES = {
-    "random uniform": "random, U(-1, 1) each step",
-    "random gaussian": "random, N(0, 1) clipped (the course notebooks')",
-    "OU template 0.1": "the template's OU noise alone, sigma 0.1 (the report's text)",
-    "OU template 0.01": "the template's OU noise alone, sigma 0.01 (the report's table)",
-    "OU gaussian 0.1": "Gaussian OU noise alone, sigma 0.1",
-    "controller": "the Jacobian-transpose controller, best gains",
-}
-"""probe_dynamics.py's policies, as the dynamics table names them, in its order."""
-
-
-def dynamics_table(data: dict) -> str:
-    """Appendix B: each policy on each of the arm's dynamics (probe_dynamics.py's records)."""
-    probes = {name: data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity")}
-    head = ("| policy | damped: mean score | any reward | hand height | Unity's dynamics: mean score | any reward "
-            "| hand height |")
-    lines = [head, "|---" * 7 + "|"]
-    for key, label in PROBE_POLICIES.items():
-        cells = " | ".join(f"{p[key]['mean']:.2f} | {p[key]['any_reward']:.0%} | {p[key]['hand_height']:.1f}"
-                           for p in probes.values())
-        lines.append(f"| {label} | {cells} |")
-    return "\n".join(lines)
-
-
-def physics_table() -> str:
-    """Appendix B: how our arm differs from the Unity one (``reacher_env.UNITY_DIFFERENCES``)."""
-    return reacher_env.differences_table()
 
 
 def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
@@ -951,41 +636,10 @@ OUTSIDE_FIGURES: dict[str, tuple[float | str, str]] = {
 
 def figures(data: dict) -> dict[str, str]:
     """Every figure that a sentence of Report.md quotes, by name, as the sentence shows it."""
-    import reacher_env as R
-
-    random = {d: data[f"random_play/{d}"] for d in reacher_env.DYNAMICS if f"random_play/{d}" in data}
-    pub = np.asarray(PUBLIC_RANDOM)
-    made = {"public_random_median": f"{np.median(pub):.2f}", "public_random_max": f"{pub.max():.2f}",
-            "fit_level": f"{FIT_LEVEL:g}"}
-    made.update({name: f"{value:g}" if isinstance(value, float) else str(value)
-                 for name, (value, _) in OUTSIDE_FIGURES.items()})
-    import bench_budget
-
-    r = agent.DDPGConfig.report()
-    made.update(report_updates=str(r.learn_updates), report_batch=str(r.batch_size), report_every=str(r.learn_every),
-                report_sigma=f"{r.ou_sigma:g}", target_minutes_1arm=f"{bench_budget.TARGET_MINUTES[1]:g}",
-                target_minutes_20arm=f"{bench_budget.TARGET_MINUTES[20]:g}", profile_key=SPEED_KEY)
-    made.update(unity_com_shift=f"{R.lower_arm_com_shift(R.DYNAMICS['unity']):.2f}", tick=f"{R.TICK:g}")
-    # Appendix B: the policies on each dynamics, and the default on Unity's.
-    d, u = (data[f"dynamics/{name}"]["policies"] for name in ("damped", "unity"))
-    made.update(angular_drag=f"{R.ANGULAR_DRAG:g}", drag_time=f"{1 / R.ANGULAR_DRAG:g}",
-                max_speed=f"{R.MAX_JOINT_SPEED:g}", probe_episodes=str(d["random uniform"]["episodes"]))
-    for tag, policies in (("d", d), ("u", u)):
-        made[f"{tag}_random"] = f"{policies['random gaussian']['mean']:.2f}"
-        made[f"{tag}_random_height"] = f"{policies['random gaussian']['hand_height']:.1f}"
-        made[f"{tag}_template_height"] = f"{policies['OU template 0.1']['hand_height']:.1f}"
-        made[f"{tag}_template_touch"] = f"{policies['OU template 0.1']['any_reward']:.0%}"
-        made[f"{tag}_controller"] = f"{policies['controller']['mean']:.2f}"
-    made.update(public_random_min=f"{pub.min():.1f}", public_random_max1=f"{pub.max():.1f}")
-    on_unity = sorted(_runs(data, CHEAPER_UNITY_1ARM), key=lambda e: e["seed"])
-    damped_runs = _runs(data, DEFAULT_1ARM)
-    made.update(default_unity_solved=str(_solved(on_unity)), default_unity_runs=str(len(on_unity)),
-                default_unity_seeds=_seeds_text(on_unity), default_unity_budget=str(on_unity[0]["budget"]),
-                default_unity_bests=", ".join(f"{e['best_mean100']:.2f}" for e in on_unity),
-                default_unity_evals=", ".join(f"{e['eval_mean']:.2f}" for e in on_unity),
-                default_damped_solved=str(_solved(damped_runs)), default_damped_runs=str(len(damped_runs)),
-                default_damped_seeds=_seeds_text(damped_runs))
-    # Section 1: the task, from reacher_env's and agent's constants.
+    R = reacher_env
+    made = {name: f"{value:g}" if isinstance(value, float) else str(value)
+            for name, (value, _) in OUTSIDE_FIGURES.items()}
+    # Section 1: the task, from reacher_env's and training's constants.
     made.update(obs_size=str(R.OBS_SIZE), action_size=str(R.ACTION_SIZE), torque=f"{R.TORQUE_SCALE:g}",
                 reward_per_tick=f"{R.REWARD_PER_TICK:g}", ticks=str(R.TICKS_PER_STEP),
                 max_step_reward=f"{R.MAX_STEP_REWARD:g}", max_episode_reward=f"{R.MAX_EPISODE_REWARD:g}",
@@ -993,25 +647,25 @@ def figures(data: dict) -> dict[str, str]:
                 solved_score=f"{training.SOLVED_SCORE:g}")
     # The notebook's run: its baselines, its training and its weights.
     nb = data["notebook"]
-    cfg, best = nb["config"], max(nb["selection"], key=lambda pair: pair[1])
+    best = max(nb["selection"], key=lambda pair: pair[1])
     made.update(nb_baseline_episodes=str(nb["baseline_episodes"]), nb_random=f"{nb['random_mean']:.2f}",
                 nb_controller=f"{nb['controller_mean']:.2f}", nb_seed=str(nb["seed"]),
-                nb_updates=str(cfg["learn_updates"]), nb_batch=str(cfg["batch_size"]),
-                nb_every=str(cfg["learn_every"]), nb_solved=str(nb["solved_episode"]),
-                nb_minutes=f"{nb['solved_minutes']:.2f}", nb_cpu=cpu_name(nb["machine"]),
-                nb_threads=_threads(nb["machine"]), nb_checkpoint=str(nb["checkpoint_episode"]),
-                nb_selection=f"{best[1]:.2f}", nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
-                nb_eval_episodes=str(nb["eval_episodes"]))
-    # How the evaluation seeds compare with the published results, and where the notebook's run falls among them.
-    runs, twenty = _runs(data, EVAL_1ARM), summarise(_runs(data, EVAL_20ARM))
+                nb_solved=str(nb["solved_episode"]), nb_minutes=f"{nb['solved_minutes']:.2f}",
+                nb_cpu=cpu_name(nb["machine"]), nb_threads=_threads(nb["machine"]),
+                nb_checkpoint=str(nb["checkpoint_episode"]), nb_selection=f"{best[1]:.2f}",
+                nb_eval=f"{nb['eval_mean']:.2f}", nb_eval_std=f"{nb['eval_std']:.2f}",
+                nb_eval_episodes=str(nb["eval_episodes"]),
+                nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
+    # Where the notebook's run falls among the evaluation seeds, and its seed with another thread count.
+    runs = _runs(data, EVAL_1ARM)
     made["nb_eval_sooner"] = str(sum(e["solved_episode"] is not None and e["solved_episode"] < nb["solved_episode"]
                                      for e in runs))
-    # The notebook's seed with another thread count: another run.
     other = [e for e in _runs(data, DEFAULT_1ARM)
              if e["seed"] == nb["seed"] and _threads(e["machine"]) != _threads(nb["machine"])]
     if other:
         made.update(nb_other_threads=_threads(other[0]["machine"]), nb_other_solved=str(other[0]["solved_episode"]))
-    one = summarise(runs)
+    # How the evaluation seeds compare with the published results.
+    one, twenty = summarise(runs), summarise(_runs(data, EVAL_20ARM))
     original, best_public = OUTSIDE_FIGURES["original_solved"][0], OUTSIDE_FIGURES["best_public_1arm"][0]
     made.update(eval_1arm_median=fmt(one["median_episodes"]), eval_1arm_runs=str(one["runs"]),
                 eval_1arm_below_original=f"{1 - one['median_episodes'] / original:.0%}",
@@ -1022,82 +676,17 @@ def figures(data: dict) -> dict[str, str]:
         if made.get(name, value) != value:
             raise ValueError(f"figure {name!r} is made twice, as {made[name]!r} and {value!r}")
         made[name] = value
-    import reproduce_report
-
-    bench = reproduce_report.COURSE_RECIPES["benchmark"]
+    # Section 5: the course's recipes.
+    bench = COURSE_RECIPES["benchmark"]
     made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
                 bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
-                nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
-    # bench_env since the one-arm fast path went: one arm steps through the N-arm path.
-    env = data["speed/env"]
-    one = _row(env, lambda what: what == "one arm, steps/s (baseline: Reacher-v5)")
-    vec = _row(env, lambda what: what.endswith("arms, arm-steps/s (baseline: Reacher-v5)"))
-    made.update(env_one_vs_v5=f"{one['ratio']:.2f}", env_vec_vs_v5=f"{vec['ratio']:.2f}",
-                env_commit=env["commit"][:7], env_machine=cpu_name(env["machine"]),
-                env_episode_seconds=f"{R.MAX_EPISODE_STEPS / one['ours']:.2f}")
-    made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
-                choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
-                choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
-    now = _runs_so_far(data, CHOICE_CHEAPER)
-    made.update(choice_default_runs=str(len(now)), choice_default_unsolved=str(len(now) - _solved(now)),
-                choice_default_at_most=str(len(CHOICE_SEEDS) - (len(now) - _solved(now))),
-                choice_seed_count=str(len(CHOICE_SEEDS)),
-                choice_default_unsolved_seeds=_unsolved_text(now))
-    at_hand = _runs_so_far(data, CHOICE_AT_HAND)
-    if at_hand:  # the candidate's first seed, beside the default's diagnosis run of that seed
-        first = min(at_hand, key=lambda e: e["seed"])
-        made.update(at_hand_seed=str(first["seed"]), at_hand_best=f"{first['best_mean100']:.2f}",
-                    at_hand_solved=str(first["solved_episode"]),
-                    at_hand_default_solved=str(data[f"diagnose/1arm/seed{first['seed']}"]["solved_episode"]))
-    penalised = CHOICE_SATURATION.config(seed=0)  # the candidate's config, as its runs trained with
-    made.update(saturation_weight=f"{penalised['saturation_penalty']:g}",
-                saturation_bound=f"{penalised['saturation_bound']:g}")
-    if runs := _runs_so_far(data, CHOICE_SATURATION):
-        made["saturation_by_seed"] = _beside(runs, now, "the cheaper schedule")
-    made.update(rule_score=f"{PHYSICS_RULE_SCORE:g}", rule_episode=str(PHYSICS_RULE_EPISODE),
-                rule_controller=f"{PHYSICS_RULE_CONTROLLER:g}")
+                page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
     for row in course_rows(data):
-        runs = load_entries(data, row.keys)
-        variant = row.keys[0].split("/")[1]
-        name = f"{variant}_{_short(row.dynamics)}"
-        made[f"{name}_seeds"] = str(len(runs))
-        made[f"{name}_solved"] = str(_solved(runs))
-        made[f"{name}_best"] = f"{max(max(e['scores']) for e in runs):.2f}"
-        made[f"{name}_best_mean"] = f"{max(e['best_mean100'] for e in runs):.2f}"
-        made[f"{name}_budget"] = str(max(e["budget"] for e in runs))
-    for r in physics_rows(data):
-        short = _short(r["dynamics"])
-        made[f"rule_{short}_runs"] = str(len(r["runs"]))
-        made[f"rule_{short}_reached"] = str(r["reached"])
-        made[f"rule_{short}_best100"] = f"{r['best100']:.2f}"
-    made.update(page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
-    diagnosed = {e["seed"]: e for e in _diagnosed(data)}
-    made.update(diagnose_machine=", ".join(sorted({cpu_name(e["machine"]) for e in diagnosed.values()})),
-                diagnose_commit=", ".join(sorted({e["commit"][:7] for e in diagnosed.values()})),
-                diagnose_seeds=_seeds_text(list(diagnosed.values())))
-    early = diagnose.WINDOWS[1][1]  # the first two windows: the start of learning
-    bounds = [np.mean(e["diagnostics"]["actor_at_bounds"][:early]) for e in diagnosed.values()]
-    made.update(diagnose_rows=str(diagnose.FIXED_BATCH), diagnose_early=str(early),
-                diagnose_bounds=f"{math.floor(min(bounds) * 100):.0f}-{math.ceil(max(bounds) * 100):.0f}%")
-    for seed, e in diagnosed.items():
-        made[f"diagnose_{seed}_solved"] = str(e["solved_episode"])
-        made[f"diagnose_{seed}_final"] = f"{trailing_means(e['scores'])[-1]:.2f}"
-        made[f"diagnose_{seed}_episodes"] = str(e["episodes_run"])
-        if f"eval/1arm/seed{seed}" in data:  # the same seed's evaluation run, of the code and machine before
-            before = data[f"eval/1arm/seed{seed}"]
-            made[f"diagnose_{seed}_before_best"] = f"{before['best_mean100']:.2f}"
-            made[f"diagnose_{seed}_before_solved"] = str(before["solved_episode"])
-            made["diagnose_before_machine"] = cpu_name(before["machine"])
-        made[f"diagnose_{seed}_best"] = f"{e['best_mean100']:.2f}"
-    for d, e in [*random.items(), *((p, data[f"random_play/{p}"]) for p in PHYSICS_PROBES
-                                    if f"random_play/{p}" in data)]:
-        d = _short(d)
-        made[f"random_episodes_{d}"] = str(len(e["scores"]))
-        made[f"random_mean_{d}"] = f"{np.mean(e['scores']):.2f}"
-        made[f"random_median_{d}"] = f"{np.median(e['scores']):.2f}"
-        made[f"random_p_low_{d}"] = f"{e['fit']['1']['p_low']:.3f}"
-        made[f"random_p_low20_{d}"] = f"{e['fit']['20']['p_low']:.3f}"
-        made[f"random_p_high_{d}"] = f"{e['fit']['1']['p_high']:.3f}"
+        course_runs = load_entries(data, row.keys)
+        name = f"{row.keys[0].split('/')[1]}_{row.dynamics}"
+        made[f"{name}_seeds"] = str(len(course_runs))
+        made[f"{name}_solved"] = str(_solved(course_runs))
+        made[f"{name}_budget"] = str(max(e["budget"] for e in course_runs))
     return made
 
 
@@ -1139,3 +728,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+
