@@ -161,3 +161,33 @@ def load_entries(data: dict, keys: list[str]) -> list[dict]:
             raise KeyError(f"no run recorded under {key!r}")
         entries.append(dict(entry, key=key))
     return entries
+
+
+def recorded(data: dict, keys: list[str]) -> list[dict]:
+    """The runs under ``keys`` recorded so far (a row may list seeds whose runs stopped or have yet to run)."""
+    return load_entries(data, [k for k in keys if find_entry(data, k) is not None])
+
+
+def seeds_text(entries: list[dict]) -> str:
+    """The entries' seeds, three or more consecutive ones as a range: "0-13, 100-103, 107"."""
+    seeds, parts, start = sorted(e["seed"] for e in entries), [], 0
+    for i in range(1, len(seeds) + 1):
+        if i == len(seeds) or seeds[i] != seeds[i - 1] + 1:
+            run = seeds[start:i]
+            parts += [f"{run[0]}-{run[-1]}"] if len(run) > 2 else [str(seed) for seed in run]
+            start = i
+    return ", ".join(parts)
+
+
+def seconds_an_episode(entries: list[dict]) -> float:
+    """Wall seconds an episode over recorded runs, each weighted by its episodes."""
+    return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+
+def minutes_to_solve(entries: list[dict]) -> np.ndarray:
+    """Each run's minutes to solve, an unsolved run's at its whole budget (issue 36's rule), (runs,).
+
+    A run that stopped unsolved before its budget counts at its budget in its own seconds an episode.
+    """
+    return np.array([e["solved_minutes"] if e["solved_minutes"] is not None
+                     else e["wall_minutes"] * e["budget"] / e["episodes_run"] for e in entries])

@@ -2,20 +2,25 @@
 
 ``tests/test_product.py`` checks each row's runs against the config the row names, field by field as each run
 recorded it, so a row cannot quote runs of another config. ``report_tables.py`` turns the rows into tables.
+Beside the rows: the course's recipes' rows, found in the results by their keys (:func:`course_rows`), and
+the rule that chose the default's schedule among its candidates (:func:`choice`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from course import VARIANTS, run_key
-from records import run_keys
+import numpy as np
+from course import COURSE_RECIPES, VARIANTS, run_key
+from records import minutes_to_solve, recorded, run_keys
 
 import agent
+import reacher_env
 
 
 def of_seeds(keys: list[str], seeds: Iterable[int]) -> list[str]:
@@ -58,18 +63,18 @@ class Row:
 
 
 SCHEDULE_5X256 = dict(learn_updates=5, batch_size=256)
-"""5 updates of batch 256 every 10 steps: the cheaper schedule, which appendix D set against the default."""
+"""5 updates of batch 256 every 10 steps: the cheaper schedule, which the choice set against the default."""
 TD3_OFF = dict(twin_critics=False, target_noise=0.0, policy_delay=1)
 
 # One arm. The default's schedule (15 updates of batch 128 every 10 steps): the twin-critic probe on seeds 0-13,
-# then appendix D's control on seeds 100-119, which chose it back over the cheaper schedule below.
+# then the choice's control on seeds 100-119, which chose it back over the cheaper schedule below.
 DEFAULT_1ARM = Row("default, one arm, tuning seeds",
                    run_keys("tuning", 1, "_twin", [*range(14), 100, 101, 102, 103, 107]),
                    note="the twin-critic probe: seeds 10, 2, 1, 9, 0 and 3-7 in that order, then 8 and 11-13; "
-                        "then appendix D's control: 100, then 103, 107, 101 and 102")
+                        "then the choice's control: 100, then 103, 107, 101 and 102")
 U5B256_1ARM = Row("5 updates of batch 256 every 10 steps (the cheaper schedule)",
                   run_keys("tuning", 1, "_u5b256", list(range(5))), fields=SCHEDULE_5X256,
-                  note="chosen over the default's schedule on seeds 0-4; appendix D chose back")
+                  note="chosen over the default's schedule on seeds 0-4; the choice chose back")
 SMALL_1ARM = Row("one arm, 5 updates of batch 256, networks of 128/64", run_keys("tuning", 1, "_u5b256_n128x64", [0]),
                  fields=dict(SCHEDULE_5X256, actor_units=(128, 64), critic_units=(128, 64)),
                  note="a cheaper candidate; it failed its first seed, so it stopped there")
@@ -101,7 +106,7 @@ TD3_1ARM = Row("one arm with TD3's three tricks", run_keys("tuning", 1, "_td3", 
                fields=dict(target_noise=0.2, policy_delay=2))
 # The frozen default, run once on seeds that chose nothing: the headline's runs.
 TUNING_SEEDS = (*range(14), *range(100, 120))
-"""The seeds every config was chosen on: 0-13, then 100-119 (the evaluation seeds before appendix D's choice)."""
+"""The seeds every config was chosen on: 0-13, then 100-119 (the evaluation seeds before the choice)."""
 EVAL_SEEDS = {1: range(200, 220), 20: range(200, 210)}
 """The evaluation seeds, by arms: run once with the frozen default after the choice (a new default reruns them)."""
 EVAL_1ARM = Row("default, one arm, evaluation seeds", run_keys("eval", 1, "", list(EVAL_SEEDS[1])))
@@ -132,7 +137,7 @@ CHOICE_CONTROL = Row("15 updates of batch 128 every 10 steps (the control, now t
                      note="extends the default's tuning row (seeds 0-13) to seeds 100-119")
 CHOICE_AT_HAND = Row("the cheaper schedule, relabelled goals at the hand",
                      run_keys("tuning", 1, "_at_hand", list(CHOICE_SEEDS)), fields=SCHEDULE_5X256, achieved_at="hand",
-                     note="stopped after its first seed, which it did not solve where the default did (appendix D)")
+                     note="stopped after its first seed, which it did not solve where the default did")
 CHOICE_SATURATION = Row("the cheaper schedule, the saturation penalty",
                         run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)),
                         fields=dict(SCHEDULE_5X256, saturation_penalty=1.0),
@@ -204,7 +209,54 @@ STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 
+# The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
+# The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
+COURSE_VARIANTS = {"benchmark": "benchmark, per-arm noise", "benchmark_template_noise": "benchmark, one draw",
+                   "template": "template, one arm"}
+"""The course recipes the report shows, by ``reproduce_report`` variant, in its order."""
+
+
+def seed_keys(data: dict, prefix: str) -> list[str]:
+    """The keys ``<prefix>seed<N>`` of ``data``, by seed."""
+    return sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
+
+
+def course_rows(data: dict) -> list[Row]:
+    """One row per course recipe and dynamics with runs recorded (reproduce/<variant>/<dynamics>/seed<N>)."""
+    rows = []
+    for variant in COURSE_VARIANTS:
+        recipe = COURSE_RECIPES[variant]
+        for dynamics in reacher_env.DYNAMICS:
+            keys = seed_keys(data, f"reproduce/{variant}/{dynamics}/")
+            if keys:
+                rows.append(Row(f"{COURSE_VARIANTS[variant]} ({dynamics})", keys, arms=recipe.arms,
+                                fields=dict(recipe.fields), dynamics=dynamics))
+    return rows
+
+
 ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, EVAL_CHEAPER_1ARM, EVAL_SEEDS100_20ARM, *REPRODUCE, *TEMPLATE_PROBES,
                    DEFAULT_1ARM, U5B256_1ARM, SCHEDULE_20ARM, ONE_CRITIC_1ARM, *ABLATIONS, FINAL_20ARM,
                    *ABLATIONS_20ARM, *PROBES, REPORT_PRESET, *REPORT_PRESET_PROBES]
 """Every configuration the report quotes."""
+
+
+def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
+    """Issue 36's rule on each candidate's runs so far: solved share, percentile minutes, and which one it picks.
+
+    Among the rows with at least ``CHOICE_MIN_SEEDS`` runs and at least ``CHOICE_SOLVED_SHARE`` of them solved,
+    the one with the smallest ``CHOICE_PERCENTILE``-th percentile of :func:`minutes_to_solve` is ``chosen``.
+    """
+    out = []
+    for row in rows:
+        runs = recorded(data, row.keys)
+        if any(e["budget"] != CHOICE_BUDGET for e in runs):
+            raise ValueError(f"{row.name}: the rule compares runs of {CHOICE_BUDGET} episodes, got budgets "
+                             f"{sorted({e['budget'] for e in runs})}")
+        share = sum(e["solved_episode"] is not None for e in runs) / len(runs) if runs else 0.0
+        minutes = float(np.percentile(minutes_to_solve(runs), CHOICE_PERCENTILE)) if runs else math.inf
+        out.append(dict(row=row, runs=runs, share=share, minutes=minutes, chosen=False,
+                        eligible=len(runs) >= CHOICE_MIN_SEEDS and share >= CHOICE_SOLVED_SHARE))
+    eligible = [c for c in out if c["eligible"]]
+    if eligible:
+        min(eligible, key=lambda c: c["minutes"])["chosen"] = True
+    return out

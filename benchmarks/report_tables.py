@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import re
 from collections import Counter
@@ -27,48 +26,23 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import report_rows as rr
 from course import COURSE_RECIPES, FIT_LEVEL, PUBLIC_RANDOM
 from records import (
     NEVER_LEARNT_BELOW,
     aggregates,
-    find_entry,
     fmt,
     interval_text,
     load_entries,
+    recorded,
+    seconds_an_episode,
+    seeds_text,
     solve_episodes,
     summarise,
     summary_row,
     unsolved_kinds,
 )
-from report_rows import (
-    ABLATIONS,
-    ABLATIONS_20ARM,
-    CHOICE_BUDGET,
-    CHOICE_CHEAPER,
-    CHOICE_CONTROL,
-    CHOICE_MIN_SEEDS,
-    CHOICE_PERCENTILE,
-    CHOICE_SEEDS,
-    CHOICE_SOLVED_SHARE,
-    CHOICES,
-    DEFAULT_1ARM,
-    EVAL_1ARM,
-    EVAL_20ARM,
-    EVAL_CHEAPER_1ARM,
-    FINAL_20ARM,
-    ORIGINAL_CURVE,
-    REPORT_PRESET,
-    REPRODUCE,
-    SCHEDULE_5X256,
-    SCHEDULE_20ARM,
-    STILL_LONG,
-    TEMPLATE_TABLE,
-    TEMPLATE_TEXT,
-    TEMPLATE_UNITY,
-    TUNING_SEEDS,
-    U5B256_1ARM,
-    Row,
-)
+from report_rows import Row
 
 import agent
 import reacher_env
@@ -83,10 +57,6 @@ FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
 """A figure in a sentence of Report.md: the generator fills it from :func:`figures`."""
 
 
-# The course's own recipes (benchmarks/reproduce_report.py --variant template / benchmark / ...), on each dynamics.
-COURSE_VARIANTS = {"benchmark": "benchmark, per-arm noise", "benchmark_template_noise": "benchmark, one draw",
-                   "template": "template, one arm"}
-"""The course recipes the report shows, by ``reproduce_report`` variant, in its order."""
 COURSE_AT = (25, 50, 75, 100)
 """The episodes at which section 5's table gives each course run's episode score."""
 BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read from its plot (../shared/reference.md)",
@@ -94,47 +64,28 @@ BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read fr
 """The published curve of the course's benchmark recipe on the Unity build (20 arms): outside figures."""
 
 
-def course_rows(data: dict) -> list[Row]:
-    """One row per course recipe and dynamics with runs recorded (reproduce/<variant>/<dynamics>/seed<N>)."""
-    rows = []
-    for variant in COURSE_VARIANTS:
-        recipe = COURSE_RECIPES[variant]
-        for dynamics in reacher_env.DYNAMICS:
-            keys = _seed_keys(data, f"reproduce/{variant}/{dynamics}/")
-            if keys:
-                rows.append(Row(f"{COURSE_VARIANTS[variant]} ({dynamics})", keys, arms=recipe.arms,
-                                fields=dict(recipe.fields), dynamics=dynamics))
-    return rows
-
-
 def course_table(data: dict) -> str:
     """Section 5: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
     head = " | ".join(f"at {a}" for a in COURSE_AT)
     lines = [f"| recipe (dynamics) | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 3) + "|"]
-    for row in course_rows(data):
+    for row in rr.course_rows(data):
         runs = sorted(load_entries(data, row.keys), key=lambda e: e["seed"])
         cells = [", ".join(f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for e in runs)
                  for a in COURSE_AT]
         solved = [str(e["solved_episode"]) for e in runs if e["solved_episode"] is not None]
         within = max(e["budget"] for e in runs)
         outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
-        lines.append(f"| {row.name} | {_seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
+        lines.append(f"| {row.name} | {seeds_text(runs)} | {' | '.join(cells)} | {outcome} |")
     page = " | ".join(BENCHMARK_PAGE["at"][a] for a in COURSE_AT)
     lines.append(f"| benchmark, published (Unity) | one run | {page} "
                  f"| {BENCHMARK_PAGE['solved']} |")
     return "\n".join(lines)
 
 
-PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": ("Unity's arm with hinge damping 20 and armature 1",
-                                                             "unity_damping20"),
-                  "damped:joint_damping=40": ("the damped arm with hinge damping 40", "damping40")}
+PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": "Unity's arm with hinge damping 20 and armature 1",
+                  "damped:joint_damping=40": "the damped arm with hinge damping 40"}
 """The dynamics probed between the damped arm and Unity's (does the benchmark recipe learn on any?), chosen
-because random play on them fits the public figures: each spec's name in the report and in figure names."""
-
-
-def _seed_keys(data: dict, prefix: str) -> list[str]:
-    """The keys ``<prefix>seed<N>`` of ``data``, by seed."""
-    return sorted((k for k in data if k.startswith(prefix)), key=lambda k: int(k.rsplit("/seed", 1)[1]))
+because random play on them fits the public figures, each with its name in the report."""
 
 
 PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
@@ -143,40 +94,26 @@ least 30 in an episode by episode 100 on most seeds, (b) random play fits the pu
 controller scores at least 37."""
 
 
-def physics_rows(data: dict) -> list[dict]:
-    """Each dynamics the benchmark recipe ran on, against the rule's three criteria (section 5's decision)."""
-    rows = []
-    for dynamics in [*reacher_env.DYNAMICS, *PHYSICS_PROBES]:
-        keys = _seed_keys(data, f"reproduce/benchmark/{dynamics}/")
-        if not keys:
-            continue
-        runs = load_entries(data, keys)
-        best = [max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs]  # each run's best episode by then
-        reached = sum(b >= PHYSICS_RULE_SCORE for b in best)
-        random = data.get(f"random_play/{dynamics}")
-        probe = data.get(f"dynamics/{dynamics}")
-        controller = probe["policies"]["controller"]["mean"] if probe else None
-        a = reached > len(runs) / 2
-        b = bool(random and random["fit"]["1"]["fits"])
-        c = controller is not None and controller >= PHYSICS_RULE_CONTROLLER
-        name = PHYSICS_PROBES[dynamics][0] if dynamics in PHYSICS_PROBES else dynamics
-        rows.append({"dynamics": dynamics, "name": name, "runs": runs, "reached": reached, "random": random,
-                     "controller": controller, "a": a, "b": b, "c": c, "best100": max(best)})
-    return rows
-
-
 def physics_rule_table(data: dict) -> str:
-    """Section 5's decision: per dynamics, the benchmark recipe by episode 100, random play's fit, the controller."""
+    """Appendix B's decision: per dynamics, the benchmark recipe by episode 100, random play's fit, the controller."""
     lines = [f"| dynamics | benchmark seeds | scoring {PHYSICS_RULE_SCORE:g} by episode {PHYSICS_RULE_EPISODE} "
              f"| best episode by then | random play fits | controller (at least {PHYSICS_RULE_CONTROLLER:g}) "
              "| meets all three |", "|---" * 7 + "|"]
-    for r in physics_rows(data):
-        fit = r["random"]["fit"]["1"] if r["random"] else None
-        fits = f"{'yes' if r['b'] else 'no'} ({fit['p_low']:.2f}, {fit['p_high']:.2f})" if fit else "-"
-        controller = f"{r['controller']:.2f}" if r["controller"] is not None else "-"
-        verdict = "yes" if r["a"] and r["b"] and r["c"] else "no"
-        lines.append(f"| {r['name']} | {_seeds_text(r['runs'])} | {r['reached']} of {len(r['runs'])} "
-                     f"| {r['best100']:.2f} | {fits} | {controller} | {verdict} |")
+    for dynamics in [*reacher_env.DYNAMICS, *PHYSICS_PROBES]:  # those the benchmark recipe ran on
+        runs = load_entries(data, rr.seed_keys(data, f"reproduce/benchmark/{dynamics}/"))
+        if not runs:
+            continue
+        best = [max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs]  # each run's best episode by then
+        reached = sum(b >= PHYSICS_RULE_SCORE for b in best)
+        random, probe = data.get(f"random_play/{dynamics}"), data.get(f"dynamics/{dynamics}")
+        fit = random["fit"]["1"] if random else None
+        controller = probe["policies"]["controller"]["mean"] if probe else None
+        meets = (reached > len(runs) / 2, bool(fit and fit["fits"]),
+                 controller is not None and controller >= PHYSICS_RULE_CONTROLLER)
+        fits = f"{'yes' if meets[1] else 'no'} ({fit['p_low']:.2f}, {fit['p_high']:.2f})" if fit else "-"
+        lines.append(f"| {PHYSICS_PROBES.get(dynamics, dynamics)} | {seeds_text(runs)} | {reached} of {len(runs)} "
+                     f"| {max(best):.2f} | {fits} | {f'{controller:.2f}' if probe else '-'} "
+                     f"| {'yes' if all(meets) else 'no'} |")
     return "\n".join(lines)
 
 
@@ -215,17 +152,6 @@ def random_play_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-def _seeds_text(entries: list[dict]) -> str:
-    """The entries' seeds, three or more consecutive ones as a range: "0-13, 100-103, 107"."""
-    seeds, parts, start = sorted(e["seed"] for e in entries), [], 0
-    for i in range(1, len(seeds) + 1):
-        if i == len(seeds) or seeds[i] != seeds[i - 1] + 1:
-            run = seeds[start:i]
-            parts += [f"{run[0]}-{run[-1]}"] if len(run) > 2 else [str(seed) for seed in run]
-            start = i
-    return ", ".join(parts)
-
-
 def _threads(machine: str) -> str:
     """The torch threads of a results entry's ``machine`` line, as a sentence says them: "1 thread", "2 threads"."""
     count = int(machine.split(" with ")[-1].split()[0])
@@ -253,7 +179,7 @@ def sweep_table(data: dict, rows: list[Row]) -> str:
     lines = ["| configuration | seeds (budget) | solved | median episodes | worst episodes | median minutes "
              "| greedy eval | machine |", "|---|---|---|---|---|---|---|---|"]
     for name, keys in ((r.name, r.keys) for r in rows):
-        entries = load_entries(data, [k for k in keys if _has(data, k)])
+        entries = recorded(data, keys)
         if not entries:
             lines.append(f"| {name} | none recorded yet | - | - | - | - | - | - |")
             continue
@@ -261,24 +187,15 @@ def sweep_table(data: dict, rows: list[Row]) -> str:
         row = summary_row(name, s)
         budgets = sorted({e["budget"] for e in entries})
         budget = f"{budgets[0]}" if len(budgets) == 1 else f"{budgets[0]}-{budgets[-1]}"
-        lines.append(row.replace(" | ", f" | {_seeds_text(entries)} ({budget}) | ", 1) + f" {machines_text(entries)} |")
+        lines.append(row.replace(" | ", f" | {seeds_text(entries)} ({budget}) | ", 1) + f" {machines_text(entries)} |")
     return "\n".join(lines)
-
-
-def _has(data: dict, key: str) -> bool:
-    return find_entry(data, key) is not None
-
-
-def _runs_so_far(data: dict, row: Row) -> list[dict]:
-    """The runs of ``row`` recorded so far (a candidate's sweep may stop or still be going)."""
-    return load_entries(data, [k for k in row.keys if _has(data, k)])
 
 
 def per_seed_table(data: dict, row: Row) -> str:
     """One line per run of a configuration: solved at, minutes, best trailing mean, greedy evaluation."""
     lines = ["| seed | `results.json` key | solved at episode | minutes to solve | best trailing-100 mean "
              "| greedy eval (100 episodes) | machine |", "|---|---|---|---|---|---|---|"]
-    entries = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
+    entries = sorted(recorded(data, row.keys), key=lambda e: e["seed"])
     for e in entries:
         solved = e["solved_episode"] if e["solved_episode"] is not None else f"not in {e['episodes_run']}"
         minutes = f"{e['solved_minutes']:.1f}" if e["solved_minutes"] is not None else "-"
@@ -289,7 +206,7 @@ def per_seed_table(data: dict, row: Row) -> str:
 
 def paired_table(data: dict, columns: list[Row]) -> str:
     """One row per seed of the first column's runs, one column per configuration: its solving episode or best mean."""
-    runs = [{e["seed"]: e for e in load_entries(data, [k for k in c.keys if _has(data, k)])} for c in columns]
+    runs = [{e["seed"]: e for e in recorded(data, c.keys)} for c in columns]
     lines = ["| seed | " + " | ".join(c.name for c in columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for seed in sorted(runs[0]):
         cells = []
@@ -312,27 +229,27 @@ def _mean_at(trailing: np.ndarray, episode: int) -> str:
 
 def reproduce_summary_table(data: dict) -> str:
     """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
-    at = tuple(ORIGINAL_CURVE)
+    at = tuple(rr.ORIGINAL_CURVE)
     lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
-    names = {TEMPLATE_TEXT.name: "text's reading (every 5 steps, sigma 0.1)",
-             TEMPLATE_UNITY.name: "the same, Unity's dynamics",
-             TEMPLATE_TABLE.name: "table's reading (every 4 steps, sigma 0.01)",
-             STILL_LONG.name: "text's reading, a still goal",
-             REPORT_PRESET.name: "`report` preset (bugs fixed)"}
-    for row in [*REPRODUCE, STILL_LONG, REPORT_PRESET]:
-        runs = sorted(load_entries(data, [k for k in row.keys if _has(data, k)]), key=lambda e: e["seed"])
+    names = {rr.TEMPLATE_TEXT.name: "text's reading (every 5 steps, sigma 0.1)",
+             rr.TEMPLATE_UNITY.name: "the same, Unity's dynamics",
+             rr.TEMPLATE_TABLE.name: "table's reading (every 4 steps, sigma 0.01)",
+             rr.STILL_LONG.name: "text's reading, a still goal",
+             rr.REPORT_PRESET.name: "`report` preset (bugs fixed)"}
+    for row in [*rr.REPRODUCE, rr.STILL_LONG, rr.REPORT_PRESET]:
+        runs = sorted(recorded(data, row.keys), key=lambda e: e["seed"])
         trailing = [trailing_means(e["scores"]) for e in runs]
         means = [", ".join(_mean_at(t, a) for t in trailing) for a in at]
         solved = _solved(runs)
-        lines.append(f"| {names[row.name]} | {_seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
-    original = " | ".join(f"{ORIGINAL_CURVE[a]:.2f}" for a in at)
+        lines.append(f"| {names[row.name]} | {seeds_text(runs)} | {' | '.join(means)} | {solved} of {len(runs)} |")
+    original = " | ".join(f"{rr.ORIGINAL_CURVE[a]:.2f}" for a in at)
     return "\n".join([*lines, f"| the original report, Unity arm | one run | {original} | at 264 |"])
 
 
 
-SCHEDULES = [Row(DEFAULT_1ARM.name, list(dict.fromkeys(DEFAULT_1ARM.keys + CHOICE_CONTROL.keys))),
-             Row(CHOICE_CHEAPER.name, list(dict.fromkeys(U5B256_1ARM.keys + CHOICE_CHEAPER.keys))),
-             EVAL_CHEAPER_1ARM]
+SCHEDULES = [Row(rr.DEFAULT_1ARM.name, list(dict.fromkeys(rr.DEFAULT_1ARM.keys + rr.CHOICE_CONTROL.keys))),
+             Row(rr.CHOICE_CHEAPER.name, list(dict.fromkeys(rr.U5B256_1ARM.keys + rr.CHOICE_CHEAPER.keys))),
+             rr.EVAL_CHEAPER_1ARM]
 """The appendix's schedule table: every seed the default's schedule and the cheaper one ran, and the cheaper
 one's evaluation before those seeds were tuning seeds."""
 
@@ -342,16 +259,17 @@ def tables(data: dict) -> dict[str, str]:
     return {
         "config": agent.DDPGConfig().to_markdown(),
         "algorithm": algorithm_text(),
-        "headline": aggregate_table(data, [EVAL_1ARM, EVAL_20ARM, DEFAULT_1ARM, FINAL_20ARM]),
+        "headline": aggregate_table(data, [rr.EVAL_1ARM, rr.EVAL_20ARM, rr.DEFAULT_1ARM, rr.FINAL_20ARM]),
         "transfer": transfer_table(data),
-        "seeds_eval_1arm": per_seed_table(data, EVAL_1ARM),
-        "seeds_eval_20arm": per_seed_table(data, EVAL_20ARM),
-        "seeds_1arm": per_seed_table(data, DEFAULT_1ARM),
-        "seeds_20arm": per_seed_table(data, FINAL_20ARM),
+        "seeds_eval_1arm": per_seed_table(data, rr.EVAL_1ARM),
+        "seeds_eval_20arm": per_seed_table(data, rr.EVAL_20ARM),
+        "seeds_1arm": per_seed_table(data, rr.DEFAULT_1ARM),
+        "seeds_20arm": per_seed_table(data, rr.FINAL_20ARM),
         "choice": choice_table(data),
         "schedules": paired_table(data, SCHEDULES),
-        "ablation": sweep_table(data, [DEFAULT_1ARM.seeds(*range(5)), *ABLATIONS,  # five seeds in each one-arm row
-                                       FINAL_20ARM, *ABLATIONS_20ARM]),  # and six in each twenty-arm row
+        # Five seeds in each one-arm row, six in each twenty-arm row.
+        "ablation": sweep_table(data, [rr.DEFAULT_1ARM.seeds(*range(5)), *rr.ABLATIONS, rr.FINAL_20ARM,
+                                       *rr.ABLATIONS_20ARM]),
         "physics": reacher_env.differences_table(),
         "random_play": random_play_table(data),
         "physics_rule": physics_rule_table(data),
@@ -360,59 +278,22 @@ def tables(data: dict) -> dict[str, str]:
     }
 
 
-# --- aggregates and sentences ---------------------------------------------------------
-def seconds_an_episode(entries: list[dict]) -> float:
-    """Wall seconds an episode over recorded runs, each weighted by its episodes."""
-    return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
-
-
-def minutes_to_solve(entries: list[dict]) -> np.ndarray:
-    """Each run's minutes to solve, an unsolved run's at its whole budget (issue 36's rule), (runs,).
-
-    A run that stopped unsolved before its budget counts at its budget in its own seconds an episode.
-    """
-    return np.array([e["solved_minutes"] if e["solved_minutes"] is not None
-                     else e["wall_minutes"] * e["budget"] / e["episodes_run"] for e in entries])
-
-
-def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
-    """Issue 36's rule on each candidate's runs so far: solved share, percentile minutes, and which one it picks.
-
-    Among the rows with at least ``CHOICE_MIN_SEEDS`` runs and at least ``CHOICE_SOLVED_SHARE`` of them solved,
-    the one with the smallest ``CHOICE_PERCENTILE``-th percentile of :func:`minutes_to_solve` is ``chosen``.
-    """
-    out = []
-    for row in rows:
-        runs = _runs_so_far(data, row)
-        if any(e["budget"] != CHOICE_BUDGET for e in runs):
-            raise ValueError(f"{row.name}: the rule compares runs of {CHOICE_BUDGET} episodes, got budgets "
-                             f"{sorted({e['budget'] for e in runs})}")
-        share = _solved(runs) / len(runs) if runs else 0.0
-        minutes = float(np.percentile(minutes_to_solve(runs), CHOICE_PERCENTILE)) if runs else math.inf
-        out.append(dict(row=row, runs=runs, share=share, minutes=minutes, chosen=False,
-                        eligible=len(runs) >= CHOICE_MIN_SEEDS and share >= CHOICE_SOLVED_SHARE))
-    eligible = [c for c in out if c["eligible"]]
-    if eligible:
-        min(eligible, key=lambda c: c["minutes"])["chosen"] = True
-    return out
-
-
 def choice_table(data: dict) -> str:
     """Appendix A: the schedule's candidates on their tuning seeds, with the rule's conditions and figures."""
-    lines = [f"| configuration | seeds run | solved (the rule: {CHOICE_SOLVED_SHARE:.0%} of at least "
-             f"{CHOICE_MIN_SEEDS} seeds in {CHOICE_BUDGET} episodes) | median episodes (95% CI) | IQM (95% CI) "
-             f"| {CHOICE_PERCENTILE}th-percentile minutes (the rule: the smallest; unsolved at its budget's) "
+    lines = [f"| configuration | seeds run | solved (the rule: {rr.CHOICE_SOLVED_SHARE:.0%} of at least "
+             f"{rr.CHOICE_MIN_SEEDS} seeds in {rr.CHOICE_BUDGET} episodes) | median episodes (95% CI) | IQM (95% CI) "
+             f"| {rr.CHOICE_PERCENTILE}th-percentile minutes (the rule: the smallest; unsolved at its budget's) "
              "| seconds an episode | machine | meets the rule |",
              "|---" * 9 + "|"]
-    for c in choice(data, CHOICES):
+    for c in rr.choice(data, rr.CHOICES):
         runs = c["runs"]
         if not runs:
             continue
         a = aggregates(runs)
         verdict = "chosen" if c["chosen"] else "yes" if c["eligible"] else (
-            f"no: fewer than {CHOICE_MIN_SEEDS} seeds" if len(runs) < CHOICE_MIN_SEEDS
-            else f"no: under {CHOICE_SOLVED_SHARE:.0%} solved")
-        lines.append(f"| {c['row'].name} | {_seeds_text(runs)} | {a['solved']}/{a['runs']} "
+            f"no: fewer than {rr.CHOICE_MIN_SEEDS} seeds" if len(runs) < rr.CHOICE_MIN_SEEDS
+            else f"no: under {rr.CHOICE_SOLVED_SHARE:.0%} solved")
+        lines.append(f"| {c['row'].name} | {seeds_text(runs)} | {a['solved']}/{a['runs']} "
                      f"| {fmt(a['median'])} ({interval_text(a['median_ci'])}) | {fmt(a['iqm'])} "
                      f"({interval_text(a['iqm_ci'])}) | {c['minutes']:.1f} | {seconds_an_episode(runs):.2f} "
                      f"| {machines_text(runs)} | {verdict} |")
@@ -420,23 +301,21 @@ def choice_table(data: dict) -> str:
 
 
 def control_standing(cands: list[dict[str, Any]]) -> str:
-    """Where the rule leaves the control on its runs so far, as section 2 says it.
+    """Where the rule leaves the control on all its seeds, as section 2 says it.
 
     Args:
-        cands: :func:`choice`'s candidates, ``CHOICE_CONTROL`` among them.
+        cands: :func:`report_rows.choice`'s candidates, ``rr.CHOICE_CONTROL`` among them.
 
     Raises:
         ValueError: where the rule now picks another candidate: the Report's account of the choice is then wrong.
     """
-    control = next(c for c in cands if c["row"] is CHOICE_CONTROL)
+    control = next(c for c in cands if c["row"] is rr.CHOICE_CONTROL)
     other = [c["row"].name for c in cands if c["chosen"] and c is not control]
     if other:
         raise ValueError(f"the rule now picks {other[0]!r}, not the control; the Report says it chose the control")
-    if len(control["runs"]) < len(CHOICE_SEEDS):
-        return "A rule stated before the runs chose it (appendix A)."
     if control["chosen"]:
         return "A rule stated before the runs chose it, and still does on all its seeds (appendix A)."
-    return (f"A rule stated before the runs chose it; on all {len(CHOICE_SEEDS)} seeds no candidate meets "
+    return (f"A rule stated before the runs chose it; on all {len(rr.CHOICE_SEEDS)} seeds no candidate meets "
             "the rule (appendix A).")
 
 
@@ -460,7 +339,7 @@ def aggregate_table(data: dict, rows: list[Row]) -> str:
         seconds = "; ".join(f"{seconds_an_episode(r):.2f}" for r in by_cpu.values())
         minutes = "; ".join(fmt(summarise(r)["median_minutes"], 1) for r in by_cpu.values())
         cpus = "; ".join(f"{cpu} ({len(r)} runs)" if several else cpu for cpu, r in by_cpu.items())
-        lines.append(f"| {row.name} | {_seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
+        lines.append(f"| {row.name} | {seeds_text(runs)} ({s['budget']}) | {a['solved']}/{a['runs']} "
                      f"| {fmt(a['median'])} ({interval_text(a['median_ci'])}) | {fmt(a['iqm'])} "
                      f"({interval_text(a['iqm_ci'])}) | {fmt(a['worst'])} | {seconds} | {minutes} | {cpus} |")
     return "\n".join(lines)
@@ -502,11 +381,6 @@ def _group(runs: list[dict], key: Callable[[dict], str]) -> dict[str, list[dict]
     return groups
 
 
-def _span(values: list[float]) -> str:
-    return f"{min(values):.2f} to {max(values):.2f}"
-
-
-
 TEMPLATE_STYLE = "ddpg config (baseline: the course template's style)"
 """bench_learner's row of the course template's style of update."""
 
@@ -514,44 +388,38 @@ TEMPLATE_STYLE = "ddpg config (baseline: the course template's style)"
 def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:
     """A row's aggregate figures, each named ``<tag>_<figure>``: what a sentence about its runs quotes.
 
-    ``iqm`` and ``median`` read "> budget" where unsolved runs reach the middle (see :func:`records.fmt`);
-    ``unsolved_bests`` spans the unsolved runs' best trailing means ("-" when all solved).
+    ``iqm`` and ``median`` read "> budget" where unsolved runs reach the middle (see :func:`records.fmt`).
     """
     a, s = aggregates(runs), summarise(runs)
-    bests = sorted(e["best_mean100"] for e in runs if e["solved_episode"] is None)
-    solved_minutes = [e["solved_minutes"] for e in runs if e["solved_minutes"] is not None]
     cpus = sorted({cpu_name(e["machine"]) for e in runs})
     cores = sorted({e["machine"].split(", ")[1] for e in runs})
     never, cut_off = unsolved_kinds(runs)
     return {f"{tag}_{name}": value for name, value in dict(
-        runs=str(a["runs"]), seeds=_seeds_text(runs), solved=str(a["solved"]), budget=str(s["budget"]),
+        runs=str(a["runs"]), seeds=seeds_text(runs), solved=str(a["solved"]), budget=str(s["budget"]),
         never_learnt=str(never), cut_off=str(cut_off),
         median=fmt(a["median"]), median_ci=interval_text(a["median_ci"]), iqm=fmt(a["iqm"]),
-        iqm_ci=interval_text(a["iqm_ci"]), worst=fmt(a["worst"]), unsolved=str(len(bests)),
-        unsolved_bests=_span(bests) if bests else "-", seconds=f"{seconds_an_episode(runs):.2f}",
-        median_minutes=fmt(s["median_minutes"], 1),
-        worst_minutes=f"{max(solved_minutes):.1f}" if len(solved_minutes) == len(runs) else "> budget",
-        machine=", ".join(cpus), cores=", ".join(cores)).items()}
+        iqm_ci=interval_text(a["iqm_ci"]), worst=fmt(a["worst"]), seconds=f"{seconds_an_episode(runs):.2f}",
+        median_minutes=fmt(s["median_minutes"], 1), machine=", ".join(cpus), cores=", ".join(cores)).items()}
 
 
 def paragraph_figures(data: dict) -> dict[str, str]:
     """The figures of the headline, of section 2's schedule and of appendix A's paragraph on an update's cost."""
     made: dict[str, str] = {}
-    c, cheap = agent.DDPGConfig(), agent.DDPGConfig(**SCHEDULE_5X256)
+    c, cheap = agent.DDPGConfig(), agent.DDPGConfig(**rr.SCHEDULE_5X256)
     made.update(cfg_updates=str(c.learn_updates), cfg_batch=str(c.batch_size), cfg_every=str(c.learn_every),
                 cheap_updates=str(cheap.learn_updates), cheap_batch=str(cheap.batch_size),
-                tuning_seeds=_seeds_text([{"seed": seed} for seed in TUNING_SEEDS]))
-    for tag, row in (("eval_1arm", EVAL_1ARM), ("eval_20arm", EVAL_20ARM), ("before_1arm", EVAL_CHEAPER_1ARM),
-                     ("cheap04", U5B256_1ARM)):
+                tuning_seeds=seeds_text([{"seed": seed} for seed in rr.TUNING_SEEDS]))
+    for tag, row in (("eval_1arm", rr.EVAL_1ARM), ("eval_20arm", rr.EVAL_20ARM), ("before_1arm", rr.EVAL_CHEAPER_1ARM),
+                     ("cheap04", rr.U5B256_1ARM)):
         made.update(row_figures(tag, _runs(data, row)))
-    control = _runs_so_far(data, CHOICE_CONTROL)
-    before = {e["seed"]: e for e in _runs(data, EVAL_CHEAPER_1ARM)}
+    control = recorded(data, rr.CHOICE_CONTROL.keys)
+    before = {e["seed"]: e for e in _runs(data, rr.EVAL_CHEAPER_1ARM)}
     # The control's seeds that the cheaper schedule's evaluation left unsolved, and those of them it solved.
     hard = [e for e in control if before[e["seed"]]["solved_episode"] is None]
     made.update(row_figures("choice_control", control), never_learnt_below=f"{NEVER_LEARNT_BELOW:g}",
                 choice_control_hard=str(len(hard)),
                 choice_control_rescued_count=str(sum(e["solved_episode"] is not None for e in hard)),
-                choice_rule_said=control_standing(choice(data, CHOICES)))
+                choice_rule_said=control_standing(rr.choice(data, rr.CHOICES)))
     # The schedule's cost: the budget benchmark timed both schedules side by side in one process.
     budget = {r["variant"]: r for r in data["budget/1arm"]["rows"]}
     now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
@@ -618,9 +486,9 @@ def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:
     plt.close(fig)
 
 
-PLOTS = {"seeds.png": ([EVAL_1ARM, DEFAULT_1ARM, EVAL_CHEAPER_1ARM],
+PLOTS = {"seeds.png": ([rr.EVAL_1ARM, rr.DEFAULT_1ARM, rr.EVAL_CHEAPER_1ARM],
                        "One arm: the default on evaluation and tuning seeds, and 5 updates of batch 256"),
-         "seeds_20arm.png": ([EVAL_20ARM, FINAL_20ARM, SCHEDULE_20ARM],
+         "seeds_20arm.png": ([rr.EVAL_20ARM, rr.FINAL_20ARM, rr.SCHEDULE_20ARM],
                              "Twenty arms: the default on evaluation and tuning seeds, and one arm's schedule")}
 """The report's seed plots: file name, rows and title."""
 
@@ -657,15 +525,15 @@ def figures(data: dict) -> dict[str, str]:
                 nb_eval_episodes=str(nb["eval_episodes"]),
                 nb_select_every=str(nb["selection"][1][0] - nb["selection"][0][0]))
     # Where the notebook's run falls among the evaluation seeds, and its seed with another thread count.
-    runs = _runs(data, EVAL_1ARM)
+    runs = _runs(data, rr.EVAL_1ARM)
     made["nb_eval_sooner"] = str(sum(e["solved_episode"] is not None and e["solved_episode"] < nb["solved_episode"]
                                      for e in runs))
-    other = [e for e in _runs(data, DEFAULT_1ARM)
+    other = [e for e in _runs(data, rr.DEFAULT_1ARM)
              if e["seed"] == nb["seed"] and _threads(e["machine"]) != _threads(nb["machine"])]
     if other:
         made.update(nb_other_threads=_threads(other[0]["machine"]), nb_other_solved=str(other[0]["solved_episode"]))
     # How the evaluation seeds compare with the published results.
-    one, twenty = summarise(runs), summarise(_runs(data, EVAL_20ARM))
+    one, twenty = summarise(runs), summarise(_runs(data, rr.EVAL_20ARM))
     original, best_public = OUTSIDE_FIGURES["original_solved"][0], OUTSIDE_FIGURES["best_public_1arm"][0]
     made.update(eval_1arm_median=fmt(one["median_episodes"]), eval_1arm_runs=str(one["runs"]),
                 eval_1arm_below_original=f"{1 - one['median_episodes'] / original:.0%}",
@@ -681,7 +549,7 @@ def figures(data: dict) -> dict[str, str]:
     made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
                 bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
                 page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
-    for row in course_rows(data):
+    for row in rr.course_rows(data):
         course_runs = load_entries(data, row.keys)
         name = f"{row.keys[0].split('/')[1]}_{row.dynamics}"
         made[f"{name}_seeds"] = str(len(course_runs))

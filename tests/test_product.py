@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import course
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -156,14 +157,11 @@ def test_every_report_row_ran_the_config_it_names():
 @pytest.mark.audit
 def test_every_course_recipe_run_ran_its_recipe():
     """Section 5's course rows: each run trained the recipe its variant names, on the arms and dynamics it names."""
-
-    from reproduce_report import COURSE_RECIPES
-
-    rows = rt.course_rows(RESULTS)
+    rows = report_rows.course_rows(RESULTS)
     for row in rows:
         for e in records.load_entries(RESULTS, row.keys):
             variant = e["key"].split("/")[1]
-            assert e["variant"] == variant and row.arms == COURSE_RECIPES[variant].arms == e["arms"], e["key"]
+            assert e["variant"] == variant and row.arms == course.COURSE_RECIPES[variant].arms == e["arms"], e["key"]
             assert not config_mismatches(e["config"], row.config(e["seed"])), e["key"]
             assert e["dynamics"] == row.dynamics == e["key"].split("/")[2], e["key"]
             assert e["quirks"][0].startswith("Gaussian") == (variant == "benchmark"), e["key"]
@@ -238,7 +236,7 @@ def test_budget_records_timed_todays_variants():
 
 @pytest.mark.audit
 def test_goal_speed_diagnostic_scored_the_committed_actor():
-    """Appendix D's record is of today's checkpoint: its mean is the notebook's evaluation, on the same seeds."""
+    """score_by_goal's record is of today's checkpoint: its mean is the notebook's evaluation, on the same seeds."""
     record = RESULTS["by_goal_speed/checkpoint_actor.pth"]
     assert record["seed"] == NOTEBOOK_RUN["eval_seed"] and record["episodes"] == 100
     assert record["mean"] == NOTEBOOK_RUN["eval_mean"], "rerun benchmarks/score_by_goal.py checkpoint_actor.pth"
@@ -249,6 +247,8 @@ def test_main_report_fits_a_sitting_and_has_no_placeholder_left():
     main, appendix = REPORT.split("\n# Appendix\n")
     read = re.sub(r"<!--.*?-->", "", main)  # what a reviewer reads: the generator's markers are invisible
     assert len(read) <= 12_000, len(read)
+    # The appendix holds what a reviewer checks; the lab notebook stays in results.json.
+    assert len(re.sub(r"<!--.*?-->", "", appendix)) <= 20_000
     assert not re.search(r"\b[A-Z][A-Z_]{5,}\b(?!`)", REPORT.replace("README", "")), "a placeholder is left"
 
 

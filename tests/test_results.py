@@ -8,6 +8,7 @@ import re
 import sys
 from pathlib import Path
 
+import course
 import numpy as np
 import pytest
 import records
@@ -121,53 +122,12 @@ def test_sweeps_of_one_configuration_on_other_seeds_get_their_own_harness_keys()
     assert sweep.harness_key("sweep/1arm", 1, [10, 11]) != first
 
 
-def test_curve_table_flags_a_run_stopped_by_hand_and_leaves_unreached_episodes_blank():
-    import report_tables
-
-    stopped = dict(run(0, None), scores=[1.0] * 60 + [3.0] * 60, episodes_run=120, stopped=True, budget=300)
-    solved = dict(run(1, 120), scores=[40.0] * 120, episodes_run=120, stopped=False, budget=200)
-    data = {"a/seed0": stopped, "a/seed1": solved}
-    table = report_tables.curve_table(data, [report_rows.Row("x", ["a/seed0", "a/seed1"])], at=(50, 100, 150))
-    rows = table.splitlines()[2:]
-    assert rows[0] == "| x: `a/seed0` | 1.00 | 1.80 | - | stopped by hand at 120 of 300 |"
-    assert rows[1] == "| x: `a/seed1` | 40.00 | 40.00 | - | solved at 120 |"
-
-
-def test_template_probes_count_the_first_episodes_seed_by_seed_and_refuse_a_short_run():
+def test_the_reproduction_table_gives_the_trailing_mean_at_an_episode_or_a_dash():
     import report_tables as rt
 
-    n = report_rows.PROBE_EPISODES
-    long = dict(run(1, None), scores=[0.0] * (n - 10) + [2.0] * 10 + [9.0] * 200)  # only its first n count
-    alternating = dict(run(0, None), scores=[0.0, 1.0] * (n // 2))
-    stats = rt._probe_stats([long, alternating])  # listed out of seed order
-    assert stats == {"mean": [0.5, 0.2], "first10": [0.5, 0.0], "last10": [0.5, 2.0]}
-    with pytest.raises(ValueError, match=f"fewer than {n}"):
-        rt._probe_stats([dict(run(0, None), scores=[1.0] * (n - 1))])
-    # section 5's table: the trailing mean at an episode, "-" where the run stopped before it (solved or short)
+    # the trailing mean at an episode, "-" where the run stopped before it (solved or short)
     assert rt._mean_at(T.trailing_means([0.0] * 50 + [3.0] * 150), 200) == "3.00"
     assert rt._mean_at(T.trailing_means([3.0] * 150), 200) == "-"
-
-
-def test_probe_figures_pair_each_probe_with_the_texts_reading_on_its_seeds():
-    import report_tables as rt
-
-    import reacher_env
-
-    n, original = report_rows.PROBE_EPISODES, report_rows.ORIGINAL_CURVE[report_rows.PROBE_EPISODES]
-    scores = {report_rows.TEMPLATE_TEXT.name: [1.0, 3.0, 2.0], report_rows.HAND_PROBE.name: [0.5, 0.25, 0.75],
-              report_rows.STILL_PROBE.name: [2.0] * 3, report_rows.GOAL_PROBE.name: [4.0, 5.0, 6.0]}
-    rows = [report_rows.TEMPLATE_TEXT, *report_rows.TEMPLATE_PROBES]
-    data = {key: dict(run(seed, None), budget=n, scores=[scores[row.name][i]] * 10 + [0.0] * (n - 10))
-            for row in rows for i, (seed, key) in enumerate(zip(report_rows.TEMPLATE_SEEDS, row.keys, strict=True))}
-    for seed, key in zip((0, 1), report_rows.STILL_LONG.keys, strict=True):  # the still goal's longer runs
-        data[key].update(budget=300, solved_episode=250 if seed == 0 else None)
-    figs = rt.probe_figures(data)
-    assert (figs["probe_seeds"], figs["probe_length"], figs["probe_original"]) == ("0-2", str(n), f"{original:.2f}")
-    assert figs["probe_plain_mean"] == f"{1.0 * 10 / n:.2f} to {3.0 * 10 / n:.2f}"  # each seed's mean over n episodes
-    assert figs["probe_plain_first10"] == "1.00 to 3.00" and figs["probe_goal_first10"] == "4.00 to 6.00"
-    assert figs["probe_hand_mean"] == f"{0.25 * 10 / n:.2f} to {0.75 * 10 / n:.2f}"
-    assert (figs["still_long_solved"], figs["still_long_runs"], figs["still_long_budget"]) == ("1", "2", "300")
-    assert figs["probe_touch_radius"] == f"{reacher_env.touch_distance(10.0):g}"
 
 
 def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration_did_not_run():
@@ -184,36 +144,6 @@ def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration
         "| seed | A | B | C |", "|---|---|---|---|",
         "| 2 | solved at 120 | solved at 121 | - |",
         "| 10 | solved at 110 | not in 200 (best trailing mean 15.52) | - |"]
-
-
-def test_one_config_check_allows_a_field_older_runs_lack_and_refuses_two_values():
-    import report_tables
-
-    old, new = {"config": {"seed": 1, "batch_size": 128}}, {"config": {"seed": 2, "batch_size": 128, "penalty": 0.0}}
-    report_tables._check_one_config([old, new], "ctl")  # the seed and a field the old run lacks are no difference
-    other = {"config": {"seed": 3, "batch_size": 256, "penalty": 0.0}}
-    with pytest.raises(ValueError, match=r"ctl: .*\['batch_size'\]"):
-        report_tables._check_one_config([old, new, other], "ctl")
-
-
-def test_runs_group_by_commit_in_seed_order():
-    import report_tables
-
-    runs = [{"seed": s, "commit": c * 40} for s, c in ((105, "c"), (100, "a"), (101, "b"), (104, "c"), (102, "b"))]
-    groups = report_tables._by_commit(runs)
-    assert [(commit, [e["seed"] for e in group]) for commit, group in groups] == [
-        ("a" * 7, [100]), ("b" * 7, [101, 102]), ("c" * 7, [104, 105])]
-
-
-def test_a_benchmark_row_missing_or_doubled_is_named_not_a_bare_stop_iteration():
-    import report_tables
-
-    entry = {"command": "python benchmarks/bench_env.py", "rows": [{"what": "one arm"}, {"what": "20 arms"}]}
-    assert report_tables._row(entry, lambda what: what == "one arm") == {"what": "one arm"}
-    with pytest.raises(ValueError, match="bench_env.py.*expected one matching row, found 0"):
-        report_tables._row(entry, lambda what: what == "two arms")
-    with pytest.raises(ValueError, match="found 2"):
-        report_tables._row(entry, lambda what: "arm" in what)
 
 
 def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
@@ -325,7 +255,7 @@ def test_the_course_recipes_are_the_template_with_the_benchmark_pages_amendments
     bench = rr.template_agent("benchmark", seed=1)
     assert bench.num_arms == 20 and (bench.config.learn_every, bench.config.learn_updates) == (20, 10)
     assert bench.config.critic_grad_clip == 1.0 and bench.config.buffer_size == 100_000
-    assert bench.config == A.DDPGConfig(**{**rr.TEMPLATE, "learn_every": 20, "learn_updates": 10,
+    assert bench.config == A.DDPGConfig(**{**course.TEMPLATE, "learn_every": 20, "learn_updates": 10,
                                            "critic_grad_clip": 1.0}, seed=1)
     per_arm = np.array([bench.noise.sample() for _ in range(300)])  # (T, 20, 4): Gaussian, one process an arm
     assert per_arm.shape == (300, 20, 4) and abs(per_arm[100:].mean()) < 0.05 and per_arm[-1].std() > 0.1
@@ -387,14 +317,13 @@ def test_every_greedy_evaluation_names_the_weights_it_scored():
 
 
 def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_and_the_seeds():
-    import report_tables as rt
 
     def entry(seed, solved, minutes, episodes=200):
         return dict(run(seed, solved, minutes), episodes_run=episodes, wall_minutes=episodes * 0.05,
                     machine="AMD EPYC, 2 cores", eval_mean=30.0)
 
     # unsolved at the whole budget: its own minutes when it ran out, scaled up when it stopped early
-    assert list(rt.minutes_to_solve([entry(0, 150, 7.0), entry(1, None, None), entry(2, None, None, 100)])) \
+    assert list(records.minutes_to_solve([entry(0, 150, 7.0), entry(1, None, None), entry(2, None, None, 100)])) \
         == [7.0, 10.0, 10.0]
     rows = [report_rows.Row(name, [f"{name}/seed{s}" for s in range(20)]) for name in ("slow", "fast", "flaky", "few")]
     data = {}
@@ -403,7 +332,7 @@ def test_the_choice_rule_counts_unsolved_runs_at_the_budget_and_needs_the_share_
         data[f"fast/seed{s}"] = entry(s, 150, 6.0 + s * 0.1) if s else entry(s, None, None)  # 19 of 20 solve
         data[f"flaky/seed{s}"] = entry(s, 100, 3.0) if s > 1 else entry(s, None, None)  # 18 of 20: under 95%
     data.update({f"few/seed{s}": entry(s, 100, 1.0) for s in range(4)})  # fast, but 4 seeds only
-    picked = {c["row"].name: c for c in rt.choice(data, rows)}
+    picked = {c["row"].name: c for c in report_rows.choice(data, rows)}
     assert [picked[n]["eligible"] for n in ("slow", "fast", "flaky", "few")] == [True, True, False, False]
     assert picked["fast"]["chosen"] and not picked["slow"]["chosen"]
     assert picked["fast"]["share"] == 0.95 and len(picked["few"]["runs"]) == 4
@@ -422,10 +351,9 @@ def test_unsolved_runs_split_into_never_learnt_and_cut_off_at_the_threshold():
 
 
 def test_seeds_read_as_ranges_where_three_or_more_run_on():
-    import report_tables as rt
 
     def text(*seeds: int) -> str:
-        return rt._seeds_text([{"seed": s} for s in seeds])
+        return records.seeds_text([{"seed": s} for s in seeds])
 
     assert text(4, 0, 1, 2, 3) == "0-4"
     assert text(0, 1) == "0, 1"
