@@ -382,7 +382,7 @@ def _group(runs: list[dict], key: Callable[[dict], str]) -> dict[str, list[dict]
 
 
 TEMPLATE_STYLE = "ddpg config (baseline: the course template's style)"
-"""bench_learner's row of the course template's style of update."""
+"""``speed.py learner``'s row of the course template's style of update."""
 
 
 def row_figures(tag: str, runs: list[dict]) -> dict[str, str]:

@@ -216,18 +216,18 @@ def test_aggregates_repeat_whatever_numpys_global_generator_holds():
 
 @pytest.mark.audit
 def test_budget_records_timed_todays_variants():
-    """bench_budget's records: today's default and its VARIANTS, and the updates it counted of each."""
-    import bench_budget
+    """speed.py budget's records: today's default and its VARIANTS, and the updates it counted of each."""
+    import speed
 
     for arms in (1, 20):
         entry = RESULTS[f"budget/{arms}arm"]
         assert not config_mismatches(entry["default_config"], _as_recorded(A.DDPGConfig.for_arms(arms, seed=0))), \
-            "rerun bench_budget"
-        assert entry["target_minutes"] == bench_budget.TARGET_MINUTES[arms] and entry["threads"] == 1
+            "rerun benchmarks/speed.py budget"
+        assert entry["target_minutes"] == speed.TARGET_MINUTES[arms] and entry["threads"] == 1
         rows = {r["variant"]: r for r in entry["rows"]}
-        assert list(rows) == list(bench_budget.VARIANTS)
+        assert list(rows) == list(speed.VARIANTS)
         for name, row in rows.items():
-            cfg = A.DDPGConfig.for_arms(arms, **bench_budget.VARIANTS[name])
+            cfg = A.DDPGConfig.for_arms(arms, **speed.VARIANTS[name])
             learns = not name.startswith("no learning")
             updates = reacher_env.MAX_EPISODE_STEPS // cfg.learn_every * cfg.learn_updates
             assert row["updates_an_episode"] == (updates if learns else 0), name

@@ -147,15 +147,15 @@ def test_paired_table_puts_each_seed_in_one_row_and_marks_a_seed_a_configuration
 
 
 def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
-    import bench_budget
+    import speed
 
-    assert bench_budget.affordable(3.75, 8.0) == 128 and bench_budget.affordable(3.76, 8.0) == 127
+    assert speed.affordable(3.75, 8.0) == 128 and speed.affordable(3.76, 8.0) == 127
     with pytest.raises(ValueError, match="seconds an episode must be > 0"):
-        bench_budget.affordable(0.0, 8.0)
-    assert bench_budget.VARIANTS["the default"] == {}
+        speed.affordable(0.0, 8.0)
+    assert speed.VARIANTS["the default"] == {}
     for arms in (1, 20):
         default = A.DDPGConfig.for_arms(arms)
-        configs = {name: A.DDPGConfig.for_arms(arms, **fields) for name, fields in bench_budget.VARIANTS.items()}
+        configs = {name: A.DDPGConfig.for_arms(arms, **fields) for name, fields in speed.VARIANTS.items()}
         # a misspelt field or a bad value raises above; a variant's name says what its config is
         assert configs["the default"] == default
         for name, cfg in configs.items():
@@ -166,7 +166,7 @@ def test_budget_affords_whole_episodes_and_its_variants_are_valid_configs():
             expected = tuple(map(int, units.groups())) if units else default.actor_units
             assert cfg.actor_units == cfg.critic_units == expected, name
     one = A.DDPGConfig()
-    assert bench_budget.VARIANTS["15 updates of batch 128 every 10 steps"] == dict(
+    assert speed.VARIANTS["15 updates of batch 128 every 10 steps"] == dict(
         learn_updates=one.learn_updates, batch_size=one.batch_size)
 
 

@@ -1,31 +1,33 @@
-"""Learner throughput: gradient updates a second, side by side, and where an update's time goes.
+"""Speed, measured side by side in one process: the env, the learner's update, a whole training episode.
 
-Times whole learning phases as ``Agent.step`` runs them (a phase's batches
-drawn, relabelled and standardised in one go, then its updates), the
-variants interleaved in one process so that all see the same machine load,
-each keeping its fastest of ``--repeats`` rounds:
+Each subcommand times its contenders in turns (or interleaved), so that a burst of load on a shared machine
+hits every one alike, keeps each one's fastest round, prints its figures and records them in results.json:
 
-- ours, the default config (twin critics, goal relabelling) and the ``ddpg``
-  preset (one critic, no relabelling);
-- the same two configs on the agent.py of another checkout (``--baseline
-  PATH``, e.g. a git worktree of an earlier commit), imported beside ours, so
-  that a change of the learner is measured against what it replaced;
-- the course template's style, on the ``ddpg`` preset: a deque of namedtuples
-  sampled with ``random.sample`` and stacked sample by sample, full backward
-  passes, and a Python loop over parameters for the soft update;
-- the floor: the default update's matrix products alone (forward and backward
-  GEMMs of every network, on preallocated tensors), which no implementation of
-  the same maths avoids;
-- a training episode of the default with 1 and with 2 torch threads (``--episodes``).
+- ``env``: steps per second of the single env (through ``gym.make``, wrappers and all, like Reacher-v5) and
+  arm-steps per second of the 20-arm vector env, against Reacher-v5 (targets: 1.5x and 5x); beside them the
+  single env on Unity's dynamics and on PhysX's tick, and the vector env on PhysX's tick, each against the
+  damped one. Under ``speed/env``.
+- ``learner``: ms a gradient update, timing whole learning phases as ``Agent.step`` runs them (a phase's
+  batches drawn, relabelled and standardised in one go, then its updates): ours on the default config and
+  the ``ddpg`` preset; the same two configs on the agent.py of another checkout (``--baseline PATH``, e.g. a
+  git worktree of an earlier commit), imported beside ours; the course template's style on the ``ddpg``
+  preset (a deque of namedtuples sampled with ``random.sample`` and stacked sample by sample, full backward
+  passes, a Python loop over parameters for the soft update); and the floor, the default update's matrix
+  products alone. Then a training episode of the default with 1 and with 2 torch threads (``--episodes``),
+  and a ``torch.profiler`` profile: each part of the update (target, critics, actor, Polyak; the optimisers'
+  steps) and the top ops by self time. Under ``speed/learner_phases_<N>thread``.
+- ``budget``: whole training episodes (env steps, acting, storing and the learning phases, as
+  ``training.train`` runs them) of the default and of other schedules and sizes (:data:`VARIANTS`), one
+  episode each a round, the first round untimed; each variant's seconds an episode, its ratio to the
+  default and the episodes the minutes target (:data:`TARGET_MINUTES`) affords. One torch thread by
+  default, as a seed of ``sweep.py`` runs, but alone on the machine. Under ``budget/<arms>arm``.
 
-Then it profiles phases of ours with ``torch.profiler`` and prints the time of
-each part of the update (target, critics, actor, Polyak; the optimisers' steps) and the top
-ops by self time, with their calls and microseconds per update. Run it
-alone on a quiet machine: under load the per-op times mean nothing.
+Run it alone on a quiet machine: under load the per-op times mean nothing. Each subcommand takes the flags
+of the script it replaced (``bench_env.py``, ``bench_learner.py``, ``bench_budget.py``):
 
-Records its figures in results.json under ``speed/learner_phases_<N>thread``.
-
-    python benchmarks/bench_learner.py [--baseline /tmp/base] [--threads 1] [--phases 20] [--repeats 5]
+    python benchmarks/speed.py env [--steps 20000] [--repeats 10] [--arms 20]
+    python benchmarks/speed.py learner [--baseline /tmp/base] [--threads 1] [--phases 20] [--repeats 5] [--episodes 2]
+    python benchmarks/speed.py budget [--arms 1] [--rounds 3] [--threads 1]
 """
 
 from __future__ import annotations
@@ -33,21 +35,90 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib.util
+import math
 import os
+import platform
 import random
 import sys
 import time
 from collections import deque, namedtuple
 from types import ModuleType
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 import torch.nn.functional as F
+from records import make_env
 
 import agent as A
 import reacher_env
 import results
 import training as T
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def timed_steps(env: gym.Env | gym.vector.VectorEnv, actions: np.ndarray, seed: int) -> float:
+    """Env steps per second over ``actions`` (one row a step), resetting at each episode end."""
+    # A single env returns Python bools: testing them with np.any would cost
+    # more (about 1.5 us each) than some of the work being measured.
+    done = np.any if isinstance(env, gym.vector.VectorEnv) else bool
+    env.reset(seed=seed)
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, terminated, truncated, _ = env.step(a)
+        if done(terminated) or done(truncated):
+            env.reset()
+    return len(actions) / (time.perf_counter() - t0)
+
+
+def env_speed(args: argparse.Namespace) -> None:
+    """Env steps a second, ours against Reacher-v5, in turns (``speed/env``)."""
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, MuJoCo {reacher_env.mujoco.__version__}")
+    envs = {
+        "v5": (gym.make("Reacher-v5"), args.steps),
+        "single": (gym.make(reacher_env.ENV_ID), args.steps),
+        "single_unity": (gym.make(reacher_env.ENV_ID, dynamics="unity"), args.steps),
+        "single_physx": (gym.make(reacher_env.ENV_ID, dynamics="physx"), args.steps),
+        "vec": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point"),
+                max(args.steps // args.arms, 200)),
+        "vec_physx": (gym.make_vec(reacher_env.ENV_ID, num_envs=args.arms, vectorization_mode="vector_entry_point",
+                                   dynamics="physx"), max(args.steps // args.arms, 200)),
+    }
+    rng = np.random.default_rng(0)
+    actions = {name: rng.uniform(-1, 1, (steps, *env.action_space.shape)).astype(np.float32)
+               for name, (env, steps) in envs.items()}
+    # Best of the repeats, taken in turns (v5, ours, vector, v5, ...), so that a
+    # burst of load on this shared machine hits every contender alike.
+    best = dict.fromkeys(envs, 0.0)
+    for r in range(args.repeats):
+        for name, (env, _) in envs.items():
+            best[name] = max(best[name], timed_steps(env, actions[name], seed=r))
+    v5, single, vec = best["v5"], best["single"], best["vec"] * args.arms
+    print(f"Reacher-v5 (2 ticks/step)        {v5:10,.0f} steps/s")
+    print(f"{reacher_env.ENV_ID} (4 ticks/step) {single:10,.0f} steps/s   ratio {single / v5:5.2f}x (target 1.5x)")
+    print(f"{args.arms}-arm vector env             {vec:10,.0f} arm-steps/s ratio {vec / v5:5.2f}x (target 5x)")
+    unity = best["single_unity"]
+    print(f"one arm, Unity's dynamics        {unity:10,.0f} steps/s   ratio {unity / single:5.2f}x of the damped arm")
+    physx, vec_physx = best["single_physx"], best["vec_physx"] * args.arms
+    print(f"one arm, PhysX's tick            {physx:10,.0f} steps/s   ratio {physx / single:5.2f}x of the damped arm")
+    print(f"{args.arms} arms, PhysX's tick           {vec_physx:10,.0f} arm-steps/s ratio {vec_physx / vec:5.2f}x "
+          "of the damped arms")
+    rows = [{"what": "one arm, steps/s (baseline: Reacher-v5)", "ours": round(single), "baseline": round(v5),
+             "ratio": round(single / v5, 2)},
+            {"what": f"{args.arms} arms, arm-steps/s (baseline: Reacher-v5)", "ours": round(vec),
+             "baseline": round(v5), "ratio": round(vec / v5, 2)},
+            {"what": "one arm on Unity's dynamics, steps/s (baseline: the damped arm)", "ours": round(unity),
+             "baseline": round(single), "ratio": round(unity / single, 2)},
+            {"what": "one arm on PhysX's tick, steps/s (baseline: the damped arm)", "ours": round(physx),
+             "baseline": round(single), "ratio": round(physx / single, 2)},
+            {"what": f"{args.arms} arms on PhysX's tick, arm-steps/s (baseline: the damped arms)",
+             "ours": round(vec_physx), "baseline": round(vec), "ratio": round(vec_physx / vec, 2)}]
+    results.save_result(args.results, "speed/env", {"rows": rows, "steps": args.steps, "repeats": args.repeats,
+                                                    **results.provenance()})
+
 
 S, ACT = 33, 4
 Experience = namedtuple("Experience", ["state", "action", "reward", "next_state", "done"])
@@ -230,21 +301,8 @@ def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]
     return best
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", default=None, metavar="PATH",
-                        help="a checkout (e.g. a git worktree) whose agent.py is timed beside ours")
-    parser.add_argument("--phases", type=int, default=20, help="learning phases a round")
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--top", type=int, default=12, help="profile rows to print")
-    parser.add_argument("--episodes", type=int, default=2,
-                        help="training episodes timed with 1 and with 2 threads (0: skip)")
-    parser.add_argument("--results", default=os.path.join(os.path.dirname(os.path.dirname(
-        os.path.abspath(__file__))), "results.json"))
-    args = parser.parse_args()
-    if min(args.threads, args.phases, args.repeats, args.top) < 1:
-        parser.error("--threads, --phases, --repeats and --top must be >= 1")
+def learner_speed(args: argparse.Namespace) -> None:
+    """The learner's ms an update beside its baselines, and its profile (``speed/learner_phases_<N>thread``)."""
     torch.set_num_threads(args.threads)
     random.seed(0)
     rng = np.random.default_rng(0)
@@ -309,6 +367,103 @@ def main() -> None:
         "update_parts_us": parts, "episode_seconds": {str(n): round(s, 2) for n, s in episode.items()},
         "profile": top, "baseline": args.baseline and results.git_commit(args.baseline),
         "phases": args.phases, "repeats": args.repeats, "threads": args.threads, **results.provenance()})
+
+
+TARGET_MINUTES = {1: 6.0, 20: 4.0}
+"""The median minutes to solve aimed at, on a 2-core machine: one arm, twenty arms."""
+SMALL, TINY = dict(actor_units=(128, 64), critic_units=(128, 64)), dict(actor_units=(64, 64), critic_units=(64, 64))
+VARIANTS: dict[str, dict[str, Any]] = {
+    "the default": {},
+    "15 updates of batch 128 every 10 steps": dict(learn_updates=15, batch_size=128),
+    "5 updates of batch 256 every 10 steps": dict(learn_updates=5, batch_size=256),
+    "5 updates of batch 256 every 10 steps, networks 128/64": dict(SMALL, learn_updates=5, batch_size=256),
+    "15 updates of batch 128 every 10 steps, networks 128/64": dict(SMALL, learn_updates=15, batch_size=128),
+    "15 updates of batch 32 every 10 steps, networks 64/64": dict(TINY, learn_updates=15, batch_size=32),
+    "no learning (env, acting, storing)": dict(warmup=10**9),
+}
+"""Each variant's ``DDPGConfig`` fields over the arm count's default (``DDPGConfig.for_arms``): schedules
+named in full, so that a change of the default leaves their meaning as it was."""
+
+
+def affordable(seconds: float, minutes: float) -> int:
+    """Whole episodes of ``seconds`` each that fit in ``minutes``."""
+    if not seconds > 0:
+        raise ValueError(f"seconds an episode must be > 0, got {seconds!r}")
+    return math.floor(minutes * 60 / seconds)
+
+
+def episode_budget(args: argparse.Namespace) -> None:
+    """Seconds a training episode per variant, in turns, and the episodes the target affords (``budget/<arms>arm``)."""
+    torch.set_num_threads(args.threads)
+    minutes = TARGET_MINUTES[args.arms]
+    runs: dict[str, tuple[Any, A.Agent]] = {}
+    for name, fields in VARIANTS.items():
+        # warmup 0: every timed episode runs its full schedule of learning phases.
+        cfg = A.DDPGConfig.for_arms(args.arms, **{"warmup": 0, "seed": 0, **fields})
+        env = make_env(args.arms)
+        runs[name] = (env, A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env)))
+    seconds: dict[str, list[float]] = {name: [] for name in VARIANTS}
+    updates: dict[str, set[int]] = {name: set() for name in VARIANTS}  # counted, not computed from the schedule
+    for r in range(args.rounds + 1):
+        for name, (env, agent) in runs.items():
+            done, t0 = agent.updates, time.perf_counter()
+            T.train(env, agent, n_episodes=1, seed=r, checkpoint_dir=None, stop_when_solved=False, progress=False)
+            if r > 0:
+                seconds[name].append(time.perf_counter() - t0)
+                updates[name].add(agent.updates - done)
+    base = min(seconds["the default"])
+    print(f"machine: {results.machine_info()}")
+    print(f"{args.arms} arm(s), {args.threads} torch thread(s), fastest of {args.rounds} episodes; "
+          f"target {minutes:g} minutes")
+    rows = []
+    for name in runs:
+        best, (n_updates,) = min(seconds[name]), updates[name]  # every timed episode made as many updates
+        rows.append({"variant": name, "overrides": {k: list(v) if isinstance(v, tuple) else v
+                                                    for k, v in VARIANTS[name].items()},
+                     "updates_an_episode": n_updates, "seconds": round(best, 2),
+                     "seconds_all": [round(s, 2) for s in seconds[name]],
+                     "ratio": round(best / base, 2), "affordable_episodes": affordable(best, minutes)})
+        print(f"  {name:55s} {n_updates:5d} updates {best:6.2f} s an episode {best / base:5.2f}x the default "
+              f"{affordable(best, minutes):5d} episodes in {minutes:g} min")
+    default = dataclasses.asdict(A.DDPGConfig.for_arms(args.arms, seed=0))
+    results.save_result(args.results, f"budget/{args.arms}arm", {
+        "arms": args.arms, "threads": torch.get_num_threads(), "rounds": args.rounds, "target_minutes": minutes,
+        "default_config": default, "rows": rows, **results.provenance()})
+
+
+def positive(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", default=os.path.join(ROOT, "results.json"))
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("env", help=env_speed.__doc__)
+    p.add_argument("--steps", type=positive, default=20000)
+    p.add_argument("--repeats", type=positive, default=10)
+    p.add_argument("--arms", type=positive, default=20)
+    p = sub.add_parser("learner", help=learner_speed.__doc__)
+    p.add_argument("--baseline", default=None, metavar="PATH",
+                   help="a checkout (e.g. a git worktree) whose agent.py is timed beside ours")
+    p.add_argument("--phases", type=positive, default=20, help="learning phases a round")
+    p.add_argument("--repeats", type=positive, default=5)
+    p.add_argument("--threads", type=positive, default=1)
+    p.add_argument("--top", type=positive, default=12, help="profile rows to print")
+    p.add_argument("--episodes", type=int, default=2,
+                   help="training episodes timed with 1 and with 2 threads (0: skip)")
+    p = sub.add_parser("budget", help=episode_budget.__doc__)
+    p.add_argument("--arms", type=int, default=1, choices=sorted(TARGET_MINUTES))
+    p.add_argument("--rounds", type=positive, default=3, help="timed rounds, after one untimed")
+    p.add_argument("--threads", type=positive, default=1)
+    for p in sub.choices.values():  # --results after the subcommand too, as the scripts before took it
+        p.add_argument("--results", default=argparse.SUPPRESS)
+    args = parser.parse_args()
+    {"env": env_speed, "learner": learner_speed, "budget": episode_budget}[args.command](args)
 
 
 if __name__ == "__main__":
