@@ -141,7 +141,7 @@ def random_play_table(data: dict) -> str:
     """Section 5: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
     lines = ["| random play | episodes | mean | median | 90th percentile | max | P(ten as low as the public) "
              f"| P(ten as high) | fits (both at least {FIT_LEVEL:g}) |", "|---" * 9 + "|"]
-    for dynamics in (d for d in reacher_env.DYNAMICS if f"random_play/{d}" in data):  # those random_play.py ran on
+    for dynamics in (d for d in reacher_env.DYNAMICS if f"random_play/{d}" in data):  # those random play ran on
         e = data[f"random_play/{dynamics}"]
         s, fit = np.asarray(e["scores"]), e["fit"]["1"]
         lines.append(f"| {dynamics} | {len(s)} | {s.mean():.2f} | {np.median(s):.2f} | {np.percentile(s, 90):.2f} "
