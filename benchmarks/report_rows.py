@@ -188,9 +188,7 @@ TEMPLATE_UNITY = dataclasses.replace(TEMPLATE_TEXT, name="the same, on the Unity
 TEMPLATE_TABLE = Row("the template, as the report's table has it (every 4 steps, sigma 0.01)",
                      [run_key("table", seed) for seed in TEMPLATE_SEEDS], preset="report", fields=VARIANTS["table"])
 REPRODUCE = [TEMPLATE_TEXT, TEMPLATE_UNITY, TEMPLATE_TABLE]
-"""The template's runs to 300 episodes: section 5's table."""
-PROBE_EPISODES = 100
-"""How long each probe of the template ran: its first ``PROBE_EPISODES`` episodes pair with the text's reading's."""
+"""The template's runs to 300 episodes: appendix C's table."""
 
 
 def _template_probe(name: str, **probe: Any) -> Row:
@@ -205,7 +203,7 @@ GOAL_PROBE = _template_probe("twice the goal's diameter (10)", goal_size=10.0)
 TEMPLATE_PROBES = [HAND_PROBE, STILL_PROBE, GOAL_PROBE]
 """Why the template stalls: each probe changes one thing of the task (issue 25's candidates)."""
 STILL_LONG = dataclasses.replace(STILL_PROBE, keys=STILL_PROBE.keys[:2])
-"""The still goal's seeds 0 and 1 ran on to 300 episodes (seed 1 rose late in its first 100): section 5's table."""
+"""The still goal's seeds 0 and 1 ran on to 300 episodes (seed 1 rose late in its first 100): appendix C's table."""
 ORIGINAL_CURVE = {100: 3.37, 200: 16.97, 264: 30.07}
 """The original report's printed trailing-100 means on the Unity arm (its one run), by episode."""
 

@@ -58,14 +58,14 @@ FIGURE = re.compile(r"(<!-- fig: (\S+) -->)(.*?)(<!-- /fig -->)")
 
 
 COURSE_AT = (25, 50, 75, 100)
-"""The episodes at which section 5's table gives each course run's episode score."""
+"""The episodes at which appendix C's table gives each course run's episode score."""
 BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read from its plot (../shared/reference.md)",
                   "at": {25: "about 1", 50: "about 20", 75: "37-39", 100: "37-39"}, "solved": "near 130"}
 """The published curve of the course's benchmark recipe on the Unity build (20 arms): outside figures."""
 
 
 def course_table(data: dict) -> str:
-    """Section 5: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
+    """Appendix C: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
     head = " | ".join(f"at {a}" for a in COURSE_AT)
     lines = [f"| recipe (dynamics) | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 3) + "|"]
     for row in rr.course_rows(data):
@@ -138,7 +138,7 @@ def transfer_table(data: dict) -> str:
 
 
 def random_play_table(data: dict) -> str:
-    """Section 5: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
+    """Appendix B: the course notebook's random agent on each dynamics, and how well the public ten fit it."""
     lines = ["| random play | episodes | mean | median | 90th percentile | max | P(ten as low as the public) "
              f"| P(ten as high) | fits (both at least {FIT_LEVEL:g}) |", "|---" * 9 + "|"]
     for dynamics in (d for d in reacher_env.DYNAMICS if f"random_play/{d}" in data):  # those random play ran on
@@ -228,7 +228,7 @@ def _mean_at(trailing: np.ndarray, episode: int) -> str:
 
 
 def reproduce_summary_table(data: dict) -> str:
-    """Section 5's table: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
+    """Appendix C: each reproduction's trailing-100 means at 100, 200 and 264, seed by seed."""
     at = tuple(rr.ORIGINAL_CURVE)
     lines = ["| run | seeds | " + " | ".join(f"mean at {a}" for a in at) + " | solved |", "|---" * (len(at) + 3) + "|"]
     names = {rr.TEMPLATE_TEXT.name: "text's reading (every 5 steps, sigma 0.1)",
