@@ -185,7 +185,7 @@ def seconds_an_episode(entries: list[dict]) -> float:
 
 
 def minutes_to_solve(entries: list[dict]) -> np.ndarray:
-    """Each run's minutes to solve, an unsolved run's at its whole budget (issue 36's rule), (runs,).
+    """Each run's minutes to solve, an unsolved run's at its whole budget (the schedule's rule), (runs,).
 
     A run that stopped unsolved before its budget counts at its budget in its own seconds an episode.
     """

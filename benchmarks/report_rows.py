@@ -239,7 +239,7 @@ ROWS: list[Row] = [EVAL_1ARM, EVAL_20ARM, EVAL_CHEAPER_1ARM, EVAL_SEEDS100_20ARM
 
 
 def choice(data: dict, rows: list[Row]) -> list[dict[str, Any]]:
-    """Issue 36's rule on each candidate's runs so far: solved share, percentile minutes, and which one it picks.
+    """The schedule's rule on each candidate's runs so far: solved share, percentile minutes, and which one it picks.
 
     Among the rows with at least ``CHOICE_MIN_SEEDS`` runs and at least ``CHOICE_SOLVED_SHARE`` of them solved,
     the one with the smallest ``CHOICE_PERCENTILE``-th percentile of :func:`minutes_to_solve` is ``chosen``.

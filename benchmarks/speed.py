@@ -460,7 +460,7 @@ def main() -> None:
     p.add_argument("--arms", type=int, default=1, choices=sorted(TARGET_MINUTES))
     p.add_argument("--rounds", type=positive, default=3, help="timed rounds, after one untimed")
     p.add_argument("--threads", type=positive, default=1)
-    for p in sub.choices.values():  # --results after the subcommand too, as the scripts before took it
+    for p in sub.choices.values():  # --results after the subcommand too, where recorded commands give it
         p.add_argument("--results", default=argparse.SUPPRESS)
     args = parser.parse_args()
     {"env": env_speed, "learner": learner_speed, "budget": episode_budget}[args.command](args)
