@@ -1,8 +1,10 @@
-"""Reading the results file: runs by key, their summaries, rliable's aggregates and the report's formatters.
+"""What the benchmark scripts and the report share: the env a run trains on, and reading the results file.
 
-The one home for what the seed harness (``sweep.py``) and the report (``report_tables.py``) both read off
-``results.json``. An unsolved run counts as beyond its budget, never as a number: its solve episode is inf,
-and a median or an interval bound that reaches one is "> budget".
+The env (:func:`make_env`) and the first evaluation seed of every training benchmark; and what the seed
+harness (``sweep.py``) and the report (``report_tables.py``) both read off ``results.json``: runs by key,
+their summaries, rliable's aggregates and the report's formatters. An unsolved run counts as beyond its
+budget, never as a number: its solve episode is inf, and a median or an interval bound that reaches one is
+"> budget".
 """
 
 from __future__ import annotations
@@ -12,7 +14,22 @@ import math
 import warnings
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+
+import reacher_env
+
+EVAL_SEED = 10_000
+"""Reset seed of the first greedy evaluation episode (the notebook's)."""
+
+
+def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
+    """The arm a benchmark trains on: one env, or a vector env of ``arms`` arms."""
+    if arms == 1:
+        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
+                        dynamics=dynamics)
+
 
 NEVER_LEARNT_BELOW = 10.0
 """A run that did not solve "never learnt" if its best trailing mean stayed under this (a third of the bar);
@@ -144,3 +161,33 @@ def load_entries(data: dict, keys: list[str]) -> list[dict]:
             raise KeyError(f"no run recorded under {key!r}")
         entries.append(dict(entry, key=key))
     return entries
+
+
+def recorded(data: dict, keys: list[str]) -> list[dict]:
+    """The runs under ``keys`` recorded so far (a row may list seeds whose runs stopped or have yet to run)."""
+    return load_entries(data, [k for k in keys if find_entry(data, k) is not None])
+
+
+def seeds_text(entries: list[dict]) -> str:
+    """The entries' seeds, three or more consecutive ones as a range: "0-13, 100-103, 107"."""
+    seeds, parts, start = sorted(e["seed"] for e in entries), [], 0
+    for i in range(1, len(seeds) + 1):
+        if i == len(seeds) or seeds[i] != seeds[i - 1] + 1:
+            run = seeds[start:i]
+            parts += [f"{run[0]}-{run[-1]}"] if len(run) > 2 else [str(seed) for seed in run]
+            start = i
+    return ", ".join(parts)
+
+
+def seconds_an_episode(entries: list[dict]) -> float:
+    """Wall seconds an episode over recorded runs, each weighted by its episodes."""
+    return 60 * sum(e["wall_minutes"] for e in entries) / sum(e["episodes_run"] for e in entries)
+
+
+def minutes_to_solve(entries: list[dict]) -> np.ndarray:
+    """Each run's minutes to solve, an unsolved run's at its whole budget (the schedule's rule), (runs,).
+
+    A run that stopped unsolved before its budget counts at its budget in its own seconds an episode.
+    """
+    return np.array([e["solved_minutes"] if e["solved_minutes"] is not None
+                     else e["wall_minutes"] * e["budget"] / e["episodes_run"] for e in entries])
