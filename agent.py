@@ -3,7 +3,7 @@
 Works with any Gymnasium env with a Box observation (S,) and a Box action (A,)
 in [-1, 1], or any Gymnasium vector env of such envs. The default config
 relabels goals, which needs the env's relabel function
-(``reacher_env.goal_relabeller(env)`` for this project's arm): without one,
+(``relabel.goal_relabeller(env)`` for this project's arm): without one,
 ``Agent`` raises an error that says what to pass, and a config with
 ``relabel_share=0`` (e.g. the ``ddpg`` preset) runs on any such env. Pieces:
 
@@ -230,7 +230,7 @@ def make_adam(params: list[torch.Tensor], lr: float, weight_decay: float = 0.0) 
 Relabel = Callable[[np.ndarray, np.ndarray, np.random.Generator, float], np.ndarray]
 """``relabel(states, next_states, rng, achieved_share) -> rewards``: new goals written in place, their rewards
 returned; ``achieved_share`` of them near what the step achieved (HER's achieved goals), the rest drawn afresh.
-For this project's arm: ``reacher_env.goal_relabeller(env)``."""
+For this project's arm: ``relabel.goal_relabeller(env)``."""
 
 
 class Batch(NamedTuple):
@@ -385,7 +385,7 @@ class Agent:
             sets the shape of the OU noise.
         relabel: Gives sampled transitions fresh goals (:data:`Relabel`), on
             ``config.relabel_share`` of each batch, ``config.relabel_achieved``
-            of those near the hand: ``reacher_env.goal_relabeller(env)`` for
+            of those near the hand: ``relabel.goal_relabeller(env)`` for
             this project's arm. Needed when that share is above 0; for another
             env, give its own or set ``relabel_share=0`` (the ``ddpg`` preset).
     """
@@ -395,7 +395,7 @@ class Agent:
         self.config = cfg = config or DDPGConfig()
         if cfg.relabel_share > 0 and relabel is None:
             raise ValueError(f"relabel_share is {cfg.relabel_share} but no relabel function was given: pass "
-                             "Agent(..., relabel=reacher_env.goal_relabeller(env)) for this project's arm, your "
+                             "Agent(..., relabel=relabel.goal_relabeller(env)) for this project's arm, your "
                              "env's own relabel function for another, or a config with relabel_share=0 (e.g. "
                              "DDPGConfig.for_arms(1, 'ddpg'))")
         self.relabel = relabel if cfg.relabel_share > 0 else None  # relabel(states, next_states, rng, achieved)

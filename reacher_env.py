@@ -20,18 +20,9 @@ draws, the reward, the time limit) for N arms; the two Gymnasium classes only
 adapt that to the single-env and vector-env APIs, so arm i of a vector env is,
 by construction, the same computation as a single env.
 
-The course's own code drives the arm through ``UnityEnvironment``, a
-stand-in for ``unityagents.UnityEnvironment`` (brains, ``BrainInfo``,
-``reset(train_mode=True)``, ``step(actions)``) that sends the Unity build's
-own 33 numbers and takes its actions, so the course notebook runs with one
-import changed, and weights trained on Unity play unmodified. It lives in
-:mod:`unity_env`; ``from reacher_env import UnityEnvironment`` imports it on
-first use.
-
-Two functions work on observations alone: :func:`step_rewards` recomputes a
-step's reward from its two observations, and :func:`relabel_goals` gives
-stored steps fresh goals, with the rewards they would have paid (for the
-agent's optional goal relabelling, ``agent.DDPGConfig.relabel_share``).
+Beside it: :mod:`unity_env`, the course's Unity API on these arms (``from reacher_env import
+UnityEnvironment`` imports it on first use); :mod:`relabel`, goal relabelling for the agent's replay
+buffer; :mod:`controller`, a hand-written controller.
 
 This module needs MuJoCo, Gymnasium and NumPy; it does not import torch.
 """
@@ -39,26 +30,21 @@ This module needs MuJoCo, Gymnasium and NumPy; it does not import torch.
 from __future__ import annotations
 
 import dataclasses
-import functools
+import importlib
 import math
 import os
 import sys
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
-# MuJoCo picks its OpenGL backend when it is first imported. On a Linux machine
-# with no display, EGL renders headless; set MUJOCO_GL yourself to override.
-if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-    os.environ.setdefault("MUJOCO_GL", "egl")
-
-import gymnasium as gym  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from gymnasium import spaces  # noqa: E402
-from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer  # noqa: E402
-from gymnasium.utils import seeding  # noqa: E402
-from gymnasium.vector import AutoresetMode, VectorEnv  # noqa: E402
-from gymnasium.vector.utils import batch_space  # noqa: E402
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
 ENV_ID = "DoubleJointedArm-v1"
 """Gymnasium id: ``gym.make(ENV_ID)`` for one arm, ``gym.make_vec(ENV_ID, ...)`` for N."""
@@ -94,10 +80,6 @@ GOAL_HEIGHT = -1.0
 """The goal's circle lies this far above (negative: below) the shoulder."""
 UNIT_SPHERE_RADIUS = 0.5
 """Radius of Unity's unit sphere; the goal sphere's radius is goal_size times this."""
-ACHIEVED_AT = ("circle", "hand")
-"""Where :func:`relabel_goals` may put the goals near the hand: on the goals' circle, or at the hand itself."""
-HAND_GOAL_SPREAD = 1.25
-"""Std of a relabelled goal's offset from the hand on each horizontal axis (half the goal sphere's radius)."""
 HAND_RADIUS = 1.0
 """Radius of the hand sphere at the lower arm's tip."""
 SEGMENT_LENGTH = 6.0
@@ -134,7 +116,10 @@ GOAL_ON_RGBA = (0.2, 0.95, 0.3, 0.8)
 
 @dataclasses.dataclass(frozen=True)
 class Dynamics:
-    """How the arm loses and bounds its speed, where its mass lies, how a tick steps it: one of :data:`DYNAMICS`."""
+    """How the arm loses and bounds its speed, where its mass lies, how a tick steps it: an entry of :data:`DYNAMICS`.
+
+    A Dynamics of other values is a probe between the entries.
+    """
 
     joint_damping: float
     """Viscous damping at each hinge, torque per rad/s."""
@@ -152,6 +137,13 @@ class Dynamics:
     """How a tick advances the arm: ``"euler"``, MuJoCo's Euler step in joint space, then the drag and the speed
     bound on its result; ``"physx"``, PhysX 3.4's tick (:meth:`ArmPhysics.physx_velocities`): each segment's free
     velocity (gravity, torque, drag, the clamp), projected onto the joints, then the positions integrated."""
+
+    def __post_init__(self) -> None:
+        # PhysX's tick steps free bodies and then projects onto the joints: there are no hinges of its own to damp
+        # or load, and its bound acts on bodies.
+        if self.stepping == "physx" and (self.joint_damping or self.joint_armature or self.speed_bound != "body"):
+            raise ValueError("PhysX's tick (stepping=physx) bounds bodies and has no hinge damping or armature: "
+                             "it needs joint_damping=0, joint_armature=0 and speed_bound=body")
 
 
 STEPPINGS = ("euler", "physx")
@@ -172,55 +164,17 @@ DEFAULT_DYNAMICS = "damped"
 """The envs' default ``dynamics``."""
 
 
-def make_dynamics(spec: str) -> Dynamics:
-    """The :class:`Dynamics` that ``spec`` names: a key of :data:`DYNAMICS`, or a key with fields changed.
-
-    A probe between the entries names its changes after a colon, e.g. ``"damped:joint_damping=40"`` or
-    ``"unity:joint_damping=5,joint_armature=1"`` (numbers for the numeric fields, ``hinge``/``body`` for
-    ``speed_bound``, ``0``/``1`` for ``hand_in_mass``, ``euler``/``physx`` for ``stepping``); every env's
-    ``dynamics`` argument takes such a spec. PhysX's tick has no hinges of its own to damp or load, and
-    bounds bodies: with ``stepping`` ``"physx"``, the joint damping and armature must be 0 and the bound
-    ``"body"``.
+def resolve_dynamics(dynamics: str | Dynamics) -> Dynamics:
+    """The :class:`Dynamics` that an env's ``dynamics`` argument names: a key of :data:`DYNAMICS`, or a Dynamics.
 
     Raises:
-        ValueError: an unknown key or field, a value of the wrong kind, or a physx stepping with hinge terms.
+        ValueError: neither.
     """
-    if not isinstance(spec, str):
-        raise ValueError(f"dynamics must be a string, one of {sorted(DYNAMICS)} or e.g. 'damped:joint_damping=40', "
-                         f"got {spec!r}")
-    base, _, changes = spec.partition(":")
-    if base not in DYNAMICS:
-        raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)}, optionally with fields changed "
-                         f"('damped:joint_damping=40'), got {spec!r}")
-    fields = {f.name: f.type for f in dataclasses.fields(Dynamics)}
-    values: dict[str, Any] = {}
-    for change in filter(None, changes.split(",")):
-        name, eq, text = change.partition("=")
-        if name not in fields or not eq:
-            raise ValueError(f"dynamics {spec!r}: {change!r} is not field=value for a field of {sorted(fields)}")
-        try:
-            if name == "speed_bound":
-                if text not in ("hinge", "body"):
-                    raise ValueError
-                values[name] = text
-            elif name == "stepping":
-                if text not in STEPPINGS:
-                    raise ValueError
-                values[name] = text
-            elif name == "hand_in_mass":
-                values[name] = {"0": False, "1": True}[text]
-            else:
-                values[name] = float(text)
-                if not (math.isfinite(values[name]) and values[name] >= 0):
-                    raise ValueError
-        except (KeyError, ValueError):
-            raise ValueError(f"dynamics {spec!r}: bad value {text!r} for {name} (numbers >= 0; speed_bound: "
-                             "hinge or body; hand_in_mass: 0 or 1; stepping: euler or physx)") from None
-    made = dataclasses.replace(DYNAMICS[base], **values)
-    if made.stepping == "physx" and (made.joint_damping or made.joint_armature or made.speed_bound != "body"):
-        raise ValueError(f"dynamics {spec!r}: PhysX's tick (stepping=physx) bounds bodies and has no hinge damping "
-                         "or armature: it needs joint_damping=0, joint_armature=0 and speed_bound=body")
-    return made
+    if isinstance(dynamics, Dynamics):
+        return dynamics
+    if isinstance(dynamics, str) and dynamics in DYNAMICS:
+        return DYNAMICS[dynamics]
+    raise ValueError(f"dynamics must be one of {sorted(DYNAMICS)} or a Dynamics, got {dynamics!r}")
 
 
 class ObsField(NamedTuple):
@@ -246,7 +200,7 @@ OBS_LAYOUT: tuple[ObsField, ...] = (
     ObsField("hand_pos", 29, 32, "hand position x, y, z", "length"),
     ObsField("goal_speed", 32, 33, "goal speed (``goal_speed * u``)", "degrees/tick"),
 )
-"""The 33 observation columns, in order; ReacherEnv's docstring renders its table from them."""
+"""The 33 observation columns, in order; ReacherEnv's docstring holds them as :func:`observation_table`."""
 OBS = {f.name: slice(f.start, f.stop) for f in OBS_LAYOUT}
 """Each block's columns by name, e.g. ``obs[..., OBS["hand_pos"]]``."""
 
@@ -701,6 +655,11 @@ class ArmPhysics:
             return None
         if self._renderer is None or (self._renderer.height, self._renderer.width) != (height, width):
             self.close()
+            # Gymnasium's renderer takes its OpenGL backend from MUJOCO_GL when it makes a context; unset, it tries
+            # GLFW first, which fails without a display. So a Linux machine with no display renders through EGL,
+            # headless, unless MUJOCO_GL says otherwise.
+            if sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+                os.environ.setdefault("MUJOCO_GL", "egl")
             camera = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
             self._renderer = MujocoRenderer(
                 self.model, self.data, width=width, height=height, camera_id=camera,
@@ -718,13 +677,6 @@ class ArmPhysics:
             self._renderer.close()
             self._renderer = None
 
-    def touch_gaps(self) -> np.ndarray:
-        """Distance from each hand's surface to its goal's surface, (N,); < 0 means touching.
-
-        A view into the sensors: copy it before the next step.
-        """
-        return self._gap
-
     def arm_sensors(self) -> np.ndarray:
         """The sensors of every arm, (N, 32), a view into MjData.
 
@@ -733,34 +685,6 @@ class ArmPhysics:
         All relative to the arm's shoulder, in world axes.
         """
         return self._obs
-
-    def jacobians(self, arm: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World-frame Jacobians of arm ``arm`` over its four hinges.
-
-        Returns:
-            The hand's translational Jacobian and the two segments' rotational
-            Jacobians, each (3, 4).
-        """
-        m, d = self.model, self.data
-        dofs = slice(self._arm_dofs.start + 4 * arm, self._arm_dofs.start + 4 * arm + 4)
-        out = []
-        for site, want_rot in ((self._hand_site[arm], False), (self._segment_sites[0][arm], True),
-                               (self._segment_sites[1][arm], True)):
-            jac = np.zeros((3, m.nv))
-            mujoco.mj_jacSite(m, d, None if want_rot else jac, jac if want_rot else None, site)
-            out.append(jac[:, dofs])
-        return out[0], out[1], out[2]
-
-    def arm_state(self, arm: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Hand position, goal position (world), hinge speeds and bias torques of arm ``arm``.
-
-        The bias torques (4,) are what the hinges need to hold the arm still
-        against gravity (and the velocity-dependent forces).
-        """
-        d = self.data
-        dofs = slice(self._arm_dofs.start + 4 * arm, self._arm_dofs.start + 4 * arm + 4)
-        return (d.site_xpos[self._hand_site[arm]], d.site_xpos[self._goal_site[arm]],
-                d.qvel[dofs], d.qfrc_bias[dofs])
 
 
 class ReacherTask:
@@ -779,8 +703,8 @@ class ReacherTask:
         gravity: Acceleration along world z, units/s^2.
         max_episode_steps: Env steps until the episode is truncated; None: never
             (a single env leaves its limit to Gymnasium's ``TimeLimit``).
-        dynamics: A key of :data:`DYNAMICS` (``"damped"``, ``"unity"``, ``"physx"``), or a probe between them
-            (:func:`make_dynamics`).
+        dynamics: A key of :data:`DYNAMICS` (``"damped"``, ``"unity"``, ``"physx"``), or a :class:`Dynamics`
+            (a probe between them).
     """
 
     def __init__(
@@ -792,7 +716,7 @@ class ReacherTask:
         deviation_freq: float,
         gravity: float,
         max_episode_steps: int | None,
-        dynamics: str = DEFAULT_DYNAMICS,
+        dynamics: str | Dynamics = DEFAULT_DYNAMICS,
     ) -> None:
         for name, value in (("goal_size", goal_size), ("goal_speed", goal_speed),
                             ("deviation", deviation), ("deviation_freq", deviation_freq)):
@@ -806,7 +730,7 @@ class ReacherTask:
                                               or not isinstance(max_episode_steps, int) or max_episode_steps < 1):
             raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
         self.dynamics = dynamics
-        self.physics = ArmPhysics(num_arms, goal_size, gravity, deviation > 0, make_dynamics(dynamics))
+        self.physics = ArmPhysics(num_arms, goal_size, gravity, deviation > 0, resolve_dynamics(dynamics))
         self.num_arms = num_arms
         self.goal_size = float(goal_size)
         self.goal_speed = float(goal_speed)
@@ -868,168 +792,6 @@ class ReacherTask:
         return obs
 
 
-# --- Rewards from observations alone, and goal relabelling --------------------------
-# Observation columns used below (OBS_LAYOUT).
-_LOWER_POS, _LOWER_ANGVEL, _LOWER_VEL = OBS["lower_arm_pos"], OBS["lower_arm_angvel"], OBS["lower_arm_vel"]
-_GOAL_POS, _HAND_POS = OBS["goal_pos"], OBS["hand_pos"]
-_GOAL_SPEED = OBS["goal_speed"].start  # the column ReacherTask._observe writes after the sensors
-_TICKS = np.arange(1, TICKS_PER_STEP + 1)[:, None]  # (ticks, 1): 1, 2, 3, 4
-_F = _TICKS[:, :, None] / TICKS_PER_STEP  # (ticks, 1, 1): how far through the step each tick ends
-# Cubic Hermite basis at those points: weights of the start position, start velocity, end position, end velocity.
-_HERMITE_BASIS = np.stack([2 * _F**3 - 3 * _F**2 + 1, _F**3 - 2 * _F**2 + _F, 3 * _F**2 - 2 * _F**3, _F**3 - _F**2])
-
-
-def _check_pair(states: Any, next_states: Any) -> tuple[np.ndarray, np.ndarray]:
-    states, next_states = np.asarray(states), np.asarray(next_states)
-    if states.ndim != 2 or states.shape[1] != OBS_SIZE or next_states.shape != states.shape:
-        raise ValueError(f"states and next_states must both have shape (B, {OBS_SIZE}), "
-                         f"got {states.shape} and {next_states.shape}")
-    return states, next_states
-
-
-def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float = GOAL_SIZE) -> np.ndarray:
-    """The reward of each step, computed from its two observations alone.
-
-    The env counts the ticks after which the hand touches the goal; the
-    observations hold only the step's two ends. In between, the hand is put on
-    the cubic Hermite curve through its positions and velocities at both ends
-    (its velocity is the lower arm's, plus the lower arm's spin times the
-    lever from its centre to the hand), and the goal turns by its speed each
-    tick. On the steps of a noisy controller this gives the env's reward
-    exactly (``tests/test_reacher_env.py``). It assumes no goal wobble
-    (``deviation`` 0, the original task).
-
-    Args:
-        states: Observations at the steps' starts, (B, 33).
-        next_states: Observations at their ends, (B, 33).
-        goal_size: The env's ``goal_size``.
-
-    Returns:
-        Rewards (B,), float64: 0.01 for each of the step's ticks with a touch.
-    """
-    s, s2 = _check_pair(states, next_states)  # in the observations' dtype: float32 from the env is precise enough
-    step_time = TICK * TICKS_PER_STEP
-    v0, v1 = (step_time * (o[:, _LOWER_VEL] + np.cross(o[:, _LOWER_ANGVEL], o[:, _HAND_POS] - o[:, _LOWER_POS]))
-              for o in (s, s2))
-    b0, b1, b2, b3 = _HERMITE_BASIS.astype(s.dtype)  # each (ticks, 1, 1)
-    hand = b0 * s[:, _HAND_POS] + b1 * v0 + b2 * s2[:, _HAND_POS] + b3 * v1  # (ticks, B, 3)
-    goal, speed = s[:, _GOAL_POS], s[:, _GOAL_SPEED]
-    turn = np.radians(-_TICKS.astype(s.dtype) * speed)  # (ticks, B): the goal's angle falls by its speed each tick
-    cos, sin = np.cos(turn), np.sin(turn)
-    gap2 = ((hand[..., 0] - (goal[:, 0] * cos - goal[:, 1] * sin)) ** 2
-            + (hand[..., 1] - (goal[:, 0] * sin + goal[:, 1] * cos)) ** 2 + (hand[..., 2] - goal[:, 2]) ** 2)
-    touching = (gap2 < touch_distance(goal_size) ** 2).sum(axis=0)
-    return REWARD_PER_TICK * touching
-
-
-def relabel_goals(states: np.ndarray, next_states: np.ndarray, rng: np.random.Generator,
-                  achieved_share: float = 0.0, *, goal_size: float = GOAL_SIZE, goal_speed: float = GOAL_SPEED,
-                  achieved_spread: float = 0.5, achieved_at: str = "circle",
-                  hand_spread: float = HAND_GOAL_SPREAD) -> np.ndarray:
-    """Give each step a fresh goal, drawn as a reset draws one; return the steps' new rewards.
-
-    The goal moves on its own, whatever the arm does, so an arm's step paired
-    with any goal's step is a step the env could have produced. Each row gets
-    a goal at an angle drawn uniformly on its circle, with a speed of
-    ``goal_speed * U(-1, 1)`` degrees a tick; in ``next_states`` that goal has
-    moved on by one step. A replay buffer can hand this to the learner (see
-    ``agent.DDPGConfig.relabel_share``): one arm's episode then teaches about
-    many goals, as twenty arms' episodes do. Assumes no goal wobble.
-
-    With ``achieved_share`` above 0, that share of the rows (each row by a coin
-    flip) gets its goal near where the hand is, as hindsight experience replay
-    puts goals where they were achieved: at the hand's angle about the vertical
-    axis plus a Gaussian offset of ``achieved_spread`` radians. Uniform goals
-    rarely touch the hand, so most relabelled rows pay 0; these pay whenever
-    the hand is near the goal's circle, and teach what a touch is worth.
-
-    With ``achieved_at="hand"`` those goals are put at the hand itself instead:
-    the next step's goal at the next hand's horizontal position plus a Gaussian
-    offset of ``hand_spread`` on each horizontal axis, at the goals' height, and
-    the step's goal one step back along its turn. These pay even while the hand
-    is far from the goals' circle (a run whose arm starts out folded gets
-    rewards to learn from); their goals lie inside the circle, at positions the
-    env never draws, so the critic learns the reward as a function of the
-    hand-goal distance rather than of where goals usually are.
-
-    Args:
-        states: Observations (B, 33), float; columns 26-28 and 32 are overwritten.
-        next_states: The next observations (B, 33); the same columns are overwritten.
-        rng: Generator of the goals' angles and speeds.
-        achieved_share: Share of the rows whose goal starts near the hand (0: none,
-            every goal drawn as a reset draws it).
-        goal_size: The env's ``goal_size`` (:func:`goal_relabeller` binds an env's).
-        goal_speed: The env's ``goal_speed`` (likewise).
-        achieved_spread: Standard deviation of those goals' angle about the hand's, radians
-            (``achieved_at="circle"``).
-        achieved_at: ``"circle"``: goals near the hand on the goals' circle; ``"hand"``:
-            at the hand itself.
-        hand_spread: Standard deviation of those goals' offset from the hand on each
-            horizontal axis, in Unity units (``achieved_at="hand"``).
-
-    Returns:
-        The rewards (B,) of the steps with their new goals (:func:`step_rewards`).
-    """
-    for name, obs in (("states", states), ("next_states", next_states)):
-        if not (isinstance(obs, np.ndarray) and np.issubdtype(obs.dtype, np.floating)):
-            raise TypeError(f"{name} must be a float numpy array (its goals are rewritten in place), "
-                            f"got {type(obs).__name__} of {getattr(obs, 'dtype', None)}")
-    _check_pair(states, next_states)
-    n = len(states)
-    angle = rng.uniform(0.0, 2 * math.pi, n)
-    speed = goal_speed * rng.uniform(-1.0, 1.0, n)  # degrees per tick
-    if not 0.0 <= achieved_share <= 1.0:
-        raise ValueError(f"achieved_share must be in [0, 1], got {achieved_share!r}")
-    if achieved_at not in ACHIEVED_AT:
-        raise ValueError(f"achieved_at must be one of {ACHIEVED_AT}, got {achieved_at!r}")
-    near = np.zeros(n, dtype=bool)
-    if achieved_share > 0:  # drawn after the others, so that share 0 draws what it always drew
-        near = rng.random(n) < achieved_share
-        if achieved_at == "circle":
-            hand = states[near][:, _HAND_POS]
-            angle[near] = np.arctan2(hand[:, 1], hand[:, 0]) + rng.normal(0.0, achieved_spread, int(near.sum()))
-    turn = np.radians(TICKS_PER_STEP * speed)  # the goal's angle falls by this over one step
-    for obs, a in ((states, angle), (next_states, angle - turn)):
-        obs[:, _GOAL_POS] = np.column_stack(
-            [GOAL_ORBIT_RADIUS * np.cos(a), GOAL_ORBIT_RADIUS * np.sin(a), np.full(n, GOAL_HEIGHT)])
-        obs[:, _GOAL_SPEED] = speed
-    if achieved_at == "hand" and near.any():
-        xy = next_states[near][:, _HAND_POS][:, :2] + rng.normal(0.0, hand_spread, (int(near.sum()), 2))
-        cos_t, sin_t = np.cos(turn[near]), np.sin(turn[near])  # undo one step's turn for the step's own goal
-        rows = np.flatnonzero(near)
-        next_states[rows, _GOAL_POS.start] = xy[:, 0]
-        next_states[rows, _GOAL_POS.start + 1] = xy[:, 1]
-        states[rows, _GOAL_POS.start] = cos_t * xy[:, 0] - sin_t * xy[:, 1]
-        states[rows, _GOAL_POS.start + 1] = sin_t * xy[:, 0] + cos_t * xy[:, 1]
-    return step_rewards(states, next_states, goal_size)
-
-
-def goal_relabeller(env: gym.Env | gym.vector.VectorEnv, achieved_at: str = "circle") -> Callable[..., np.ndarray]:
-    """:func:`relabel_goals` bound to ``env``'s goal size and speed, for a replay buffer to call.
-
-    The result is called as ``relabel(states, next_states, rng, achieved_share)``
-    (``agent.Agent``'s ``relabel``), and pays what ``env`` would pay.
-
-    Args:
-        env: One of this module's envs (single or vector), wrapped or not.
-        achieved_at: Where the goals near the hand go (:func:`relabel_goals`'s argument).
-
-    Raises:
-        TypeError: ``env`` is not one of this module's envs.
-        ValueError: its goals wobble (``deviation`` > 0): relabelled goals could not follow them.
-    """
-    task = getattr(env.unwrapped, "task", None)
-    if not isinstance(task, ReacherTask):
-        raise TypeError(f"goal_relabeller needs a {ENV_ID} env (ReacherEnv or ReacherVectorEnv), "
-                        f"got {type(env.unwrapped).__name__}")
-    if task.deviation > 0:
-        raise ValueError(f"relabel_goals draws goals that do not wobble; this env has deviation {task.deviation}")
-    if achieved_at not in ACHIEVED_AT:
-        raise ValueError(f"achieved_at must be one of {ACHIEVED_AT}, got {achieved_at!r}")
-    return functools.partial(relabel_goals, goal_size=task.goal_size, goal_speed=task.goal_speed,
-                             achieved_at=achieved_at)
-
-
 def _check_actions(actions: Any, shape: tuple[int, ...]) -> np.ndarray:
     """Return ``actions`` as a float64 array of ``shape``, or raise ValueError."""
     a = np.asarray(actions, dtype=np.float64)
@@ -1086,8 +848,8 @@ UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
     ("goal wobble", "none in 0.4", "optional `deviation` (later ML-Agents versions)"),
     ("goal on touch", "a `goalOn` sphere shows", "the goal turns green"),
 )
-"""How this arm differs from the Unity one: (what, Unity ML-Agents 0.4, here), rendered into
-:class:`ReacherEnv`'s docstring and Report.md's appendix B (:func:`differences_table`)."""
+"""How this arm differs from the Unity one: (what, Unity ML-Agents 0.4, here). :func:`differences_table` renders it
+for Report.md's appendix B; :class:`ReacherEnv`'s docstring holds that table."""
 
 
 def observation_table() -> str:
@@ -1117,8 +879,8 @@ class ArmOptions:
     """Wobbles per revolution of the goal."""
     gravity: float = GRAVITY
     """Acceleration along world z, units/s^2."""
-    dynamics: str = DEFAULT_DYNAMICS
-    """A key of :data:`DYNAMICS`, or a probe between them (:func:`make_dynamics`)."""
+    dynamics: str | Dynamics = DEFAULT_DYNAMICS
+    """A key of :data:`DYNAMICS`, or a :class:`Dynamics` (a probe between them)."""
     render_mode: str | None = None
     """None, ``"rgb_array"`` or ``"human"``."""
     width: int = 480
@@ -1207,7 +969,19 @@ class ReacherEnv(_ArmsEnv, gym.Env):
     ``Box(-inf, inf, (33,), float32)``. Positions are relative to the shoulder,
     vectors in world axes:
 
-    {observations}
+    | index | meaning | unit |
+    |---|---|---|
+    | 0-2 | upper arm centre position x, y, z | length |
+    | 3-6 | upper arm orientation quaternion w, x, y, z | - |
+    | 7-9 | upper arm angular velocity x, y, z | rad/s |
+    | 10-12 | upper arm centre linear velocity x, y, z | length/s |
+    | 13-15 | lower arm centre position x, y, z | length |
+    | 16-19 | lower arm orientation quaternion w, x, y, z | - |
+    | 20-22 | lower arm angular velocity x, y, z | rad/s |
+    | 23-25 | lower arm centre linear velocity x, y, z | length/s |
+    | 26-28 | goal centre position x, y, z | length |
+    | 29-31 | hand position x, y, z | length |
+    | 32 | goal speed (``goal_speed * u``) | degrees/tick |
 
     ## Rewards
     0.01 for every physics tick after which the hand touches the goal, summed
@@ -1243,7 +1017,8 @@ class ReacherEnv(_ArmsEnv, gym.Env):
       angular speed at most 7 rad/s, the hand's sphere in the lower segment's
       mass) or ``"physx"`` (the same prefab on PhysX 3.4's tick: the drag and
       the bound act on each segment's free velocity, before the joints; see
-      :meth:`ArmPhysics.physx_velocities`); see :data:`DYNAMICS`.
+      :meth:`ArmPhysics.physx_velocities`); see :data:`DYNAMICS`. A
+      :class:`Dynamics` of your own is a probe between them.
     - ``render_mode``: None, ``"rgb_array"`` (frames from a camera that frames
       the arm and its goal's circle; headless through EGL) or ``"human"`` (a
       live window, MuJoCo's viewer; needs a display).
@@ -1253,13 +1028,28 @@ class ReacherEnv(_ArmsEnv, gym.Env):
     Gymnasium's ``TimeLimit``, 1000 steps unless ``max_episode_steps`` says
     otherwise (``gym.make(ENV_ID, max_episode_steps=1500)``). Built directly,
     ``ReacherEnv()`` never truncates, as Gymnasium's MuJoCo envs.
+
     ## Differences from the original
-    {differences}
+    | what | Unity ML-Agents 0.4 | here |
+    |---|---|---|
+    | axes | y up, left-handed | z up, right-handed; Unity (x, y, z) is our (x, z, y) |
+    | torque axes | world X and Z | world x and y (the same two axes) |
+    | quaternion order | x, y, z, w | w, x, y, z (MuJoCo's) |
+    | observation 29-31 | the hand in the lower arm's frame: always (0, 1, 0) | the hand relative to the shoulder |
+    | velocities observed | each body's centre of mass | each segment's centre (with the hand in its mass, the lower segment's centre of mass lies toward the hand) |
+    | speed bound | angular drag 0.05, each body's angular speed at most 7 rad/s, both on its free velocity, before the joints act | hinge damping 20, armature 1, each hinge's speed at most 7 rad/s; `dynamics="unity"`: Unity's drag and bound, after the step; `dynamics="physx"`: as Unity |
+    | the hand's mass | its sphere shares the lower segment's mass of 1 by volume | none; `dynamics="unity"` and `"physx"`: as Unity |
+    | joints | PhysX joints with twist locked | two hinges per segment (x, then y) |
+    | integrator | PhysX 3.4: free velocities (gravity, torque, drag, the clamp), then 12 Gauss-Seidel iterations of the joints' velocity solve with a position bias, then the poses integrated | MuJoCo's Euler (damping implicit) at the same 0.02 s tick; `dynamics="physx"`: PhysX's tick, its solve converged (the exact projection of the free velocities onto the hinges), the hinges integrated (they cannot drift) |
+    | contact | the lower segment and hand can strike the pivot; neighbouring arms of the 20-arm build, 20 apart, can touch | none (the arms are 30 apart) |
+    | goal motion | a script moves it every tick | it rides a frictionless turntable spun at the drawn speed |
+    | goal wobble | none in 0.4 | optional `deviation` (later ML-Agents versions) |
+    | goal on touch | a `goalOn` sphere shows | the goal turns green |
 
     By default, hinge damping 20 stands in for the drag and keeps the arm
     from swinging freely. Report.md measures random play, a hand-written
     controller and the original report's DDPG on both dynamics.
-    """
+    """  # noqa: E501 (the tables' rows; a test holds them to observation_table() and differences_table())
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": int(1 / (TICK * TICKS_PER_STEP))}
 
@@ -1292,11 +1082,6 @@ class ReacherEnv(_ArmsEnv, gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs[0], float(rewards[0]), False, truncated, {}
-
-
-if ReacherEnv.__doc__:  # None under python -OO; the tables come from the data they describe
-    for _name, _table in (("{observations}", observation_table()), ("{differences}", differences_table())):
-        ReacherEnv.__doc__ = ReacherEnv.__doc__.replace(_name, "\n    ".join(_table.splitlines()))
 
 
 class ReacherVectorEnv(_ArmsEnv, VectorEnv):
@@ -1374,61 +1159,28 @@ class ReacherVectorEnv(_ArmsEnv, VectorEnv):
         return obs, rewards, no, np.full(self.num_envs, truncated), {}
 
 
-def jacobian_controller(physics: ArmPhysics, arm: int = 0, kp: float = 60.0, kd: float = 12.0,
-                        kq: float = 0.0) -> np.ndarray:
-    """A hand-written policy: Jacobian-transpose PD toward the goal, gravity compensated.
-
-    It pulls the hand toward the goal centre with a spring-damper force ``F``,
-    asks the hinges for ``J^T F`` plus the torques that hold the arm against
-    gravity and cancel the hinge damping (if any), less a damping ``kq`` of its
-    own on every hinge (which the hand's damping leaves out: the elbow can
-    swing about the line from shoulder to hand without moving the hand), and
-    solves for the two world torques per segment that produce those hinge torques. It shows that the task is
-    solvable and that 30 is a real bar.
-
-    Args:
-        physics: The env's physics (``env.unwrapped.physics``), as left by a
-            reset or step.
-        arm: Which arm to control.
-        kp: Spring constant toward the goal, force per unit length.
-        kd: Damping on the hand's velocity, force per unit speed.
-        kq: Damping on each hinge's speed, torque per rad/s.
-
-    Returns:
-        The action, (4,) float32 in [-1, 1].
-    """
-    hand, goal, qvel, bias = physics.arm_state(arm)
-    jac_hand, rot_upper, rot_lower = physics.jacobians(arm)
-    force = kp * (goal - hand) - kd * (jac_hand @ qvel)
-    tau = jac_hand.T @ force + bias + (physics.dynamics.joint_damping - kq) * qvel
-    # A world torque T on a segment gives the hinges J_rot^T T; only T's x and y
-    # components are actions, so the four actions map to hinge torques by:
-    action_to_tau = TORQUE_SCALE * np.hstack([rot_upper[:2].T, rot_lower[:2].T])  # (4, 4)
-    action = np.linalg.lstsq(action_to_tau, tau, rcond=None)[0]
-    return np.clip(action, -1.0, 1.0).astype(np.float32)
-
-
-# --- The course's Unity API, in unity_env.py -----------------------------------------
-_UNITY_NAMES = ("UnityEnvironment", "BrainInfo", "BrainParameters", "UNITY_BRAIN_NAME")
-"""What ``unity_env`` holds and this module hands out on first use (``from reacher_env import UnityEnvironment``)."""
+# --- Names that live in other modules, handed out on first use (PEP 562) -------------------
+_ELSEWHERE = {"UnityEnvironment": "unity_env", "BrainInfo": "unity_env", "BrainParameters": "unity_env",
+              "UNITY_BRAIN_NAME": "unity_env", "goal_relabeller": "relabel", "jacobian_controller": "controller"}
+"""Each name this module hands out from another, and that module. ``from reacher_env import UnityEnvironment`` is
+the one line the course's code changes; ``reacher_env.goal_relabeller(env)`` and
+``reacher_env.jacobian_controller(physics)`` are how the notebook and the course's users reach relabelling
+(:mod:`relabel`) and the hand-written controller (:mod:`controller`)."""
 
 
 def __getattr__(name: str) -> Any:
-    """The course's Unity API from :mod:`unity_env`, imported when first asked for (PEP 562).
+    """A name of :data:`_ELSEWHERE`, imported from its module when first asked for.
 
-    ``from reacher_env import UnityEnvironment`` is the one line the course's code changes; ``unity_env`` imports
-    this module, so this one imports it only here, where no cycle can form.
+    Those modules import this one, so this one imports them only here, where no cycle can form.
     """
-    if name in _UNITY_NAMES:
-        import unity_env
-
-        return getattr(unity_env, name)
+    if name in _ELSEWHERE:
+        return getattr(importlib.import_module(_ELSEWHERE[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    """This module's names, and the Unity API's that :func:`__getattr__` hands out."""
-    return sorted([*globals(), *_UNITY_NAMES])
+    """This module's names, and those that :func:`__getattr__` hands out."""
+    return sorted([*globals(), *_ELSEWHERE])
 
 
 gym.register(

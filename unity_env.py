@@ -261,18 +261,18 @@ class UnityEnvironment:
         file_name: The Unity build's path in the course's code: accepted and ignored.
         num_agents: Arms N: 1 (the course's version 1) or 20 (version 2), or any N >= 1.
         seed: Seed of the first reset (Unity's ``seed``).
-        dynamics: A key of :data:`reacher_env.DYNAMICS`, or a probe between them (:func:`reacher_env.make_dynamics`).
+        dynamics: A key of :data:`reacher_env.DYNAMICS`, or a :class:`reacher_env.Dynamics` (a probe between them).
         no_graphics: Accepted and ignored (nothing is drawn; render frames with :class:`reacher_env.ReacherEnv`).
         worker_id: Accepted and ignored (Unity's port offset; there is no port).
     """
 
     def __init__(self, file_name: str | None = None, *, num_agents: int = 1, seed: int = 0,
-                 dynamics: str = R.DEFAULT_DYNAMICS, no_graphics: bool = True, worker_id: int = 0) -> None:
+                 dynamics: str | R.Dynamics = R.DEFAULT_DYNAMICS, no_graphics: bool = True, worker_id: int = 0) -> None:
         if isinstance(num_agents, bool) or not isinstance(num_agents, int) or num_agents < 1:
             raise ValueError(f"num_agents must be an integer >= 1 (1 or 20 in the course), got {num_agents!r}")
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise ValueError(f"seed must be an integer, got {seed!r}")
-        R.make_dynamics(dynamics)  # a bad spec fails here
+        R.resolve_dynamics(dynamics)  # a bad one fails here, before any model is built
         self.num_agents, self.dynamics, self._seed = num_agents, dynamics, seed
         self.reset_parameters = {"goal_speed": R.GOAL_SPEED, "goal_size": R.GOAL_SIZE}
         self.academy_name = "Academy"

@@ -31,7 +31,7 @@ import torch
 from bench_solve import make_env
 
 import agent as A
-import reacher_env
+import relabel
 import results
 import training as T
 
@@ -76,7 +76,7 @@ def main() -> None:
         # warmup 0: every timed episode runs its full schedule of learning phases.
         cfg = A.DDPGConfig.for_arms(args.arms, **{"warmup": 0, "seed": 0, **fields})
         env = make_env(args.arms)
-        runs[name] = (env, A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env)))
+        runs[name] = (env, A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel.goal_relabeller(env)))
     seconds: dict[str, list[float]] = {name: [] for name in VARIANTS}
     updates: dict[str, set[int]] = {name: set() for name in VARIANTS}  # counted, not computed from the schedule
     for r in range(args.rounds + 1):

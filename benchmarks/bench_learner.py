@@ -46,6 +46,7 @@ import torch.nn.functional as F
 
 import agent as A
 import reacher_env
+import relabel
 import results
 import training as T
 
@@ -70,7 +71,7 @@ def filled_agent(module: ModuleType, cfg: A.DDPGConfig, data: tuple) -> object:
     """
     known = {f.name for f in dataclasses.fields(module.DDPGConfig)}
     cfg = module.DDPGConfig(**{k: v for k, v in dataclasses.asdict(cfg).items() if k in known})
-    agent = module.Agent(S, ACT, cfg, "cpu", relabel=reacher_env.relabel_goals)
+    agent = module.Agent(S, ACT, cfg, "cpu", relabel=relabel.relabel_goals)
     agent.memory.add(*data)
     agent.obs_stats.update(data[3])
     agent._sync_normaliser()
@@ -216,7 +217,7 @@ def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]
     runs = []
     for n in threads:
         env = gym.make(reacher_env.ENV_ID)
-        learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=reacher_env.goal_relabeller(env))
+        learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=relabel.goal_relabeller(env))
         torch.set_num_threads(n)
         T.rollout(env, learner.act, seed=0, on_step=learner.step)  # 1000 transitions: the warm-up
         runs.append((n, env, learner))

@@ -20,10 +20,12 @@ import sys
 
 import gymnasium as gym
 import torch
+from dynamics_spec import make_dynamics
 
 import agent as A
 import model
 import reacher_env
+import relabel
 import results
 import training as T
 
@@ -33,10 +35,11 @@ EVAL_SEED = 10_000
 
 
 def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
+    physics = make_dynamics(dynamics)
     if arms == 1:
-        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+        return gym.make(reacher_env.ENV_ID, dynamics=physics)
     return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
-                        dynamics=dynamics)
+                        dynamics=physics)
 
 
 def main() -> None:
@@ -53,8 +56,8 @@ def main() -> None:
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
     parser.add_argument("--checkpoint-dir", default=None,
                         help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
-    parser.add_argument("--achieved-at", choices=reacher_env.ACHIEVED_AT, default="circle",
-                        help="probe: where relabelled goals near the hand go (reacher_env.relabel_goals)")
+    parser.add_argument("--achieved-at", choices=relabel.ACHIEVED_AT, default="circle",
+                        help="probe: where relabelled goals near the hand go (relabel.relabel_goals)")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch threads (default: torch's own choice; 1 for two seeds side by side)")
@@ -73,8 +76,7 @@ def main() -> None:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make_env(args.arms, args.dynamics)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
-        relabel = reacher_env.goal_relabeller(env, args.achieved_at)
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel)
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel.goal_relabeller(env, args.achieved_at))
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")

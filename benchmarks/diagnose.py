@@ -34,6 +34,7 @@ from bench_solve import EVAL_SEED, make_env
 
 import agent as A
 import reacher_env
+import relabel
 import results
 import training as T
 
@@ -131,7 +132,7 @@ class Probe:
         rewards = memory.rewards[idx, 0].copy()
         k = round(cfg.relabel_share * FIXED_BATCH) if self.agent.relabel is not None else 0
         if k:
-            rewards[:k] = reacher_env.relabel_goals(states[:k], next_states[:k], self.rng, cfg.relabel_achieved)
+            rewards[:k] = relabel.relabel_goals(states[:k], next_states[:k], self.rng, cfg.relabel_achieved)
         as_tensor = torch.as_tensor
         return A.Batch(as_tensor(states), as_tensor(memory.actions[idx]), as_tensor(rewards[:, None]),
                        as_tensor(next_states), as_tensor(memory.terminals[idx]))
@@ -257,7 +258,7 @@ def main(argv: list[str] | None = None, make: Callable = make_env) -> None:
     for seed in args.seeds:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make(args.arms, args.dynamics)
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env))
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel.goal_relabeller(env))
         result, probe = diagnosed_train(env, agent, args.episodes, checkpoint_dir=None, progress=args.progress)
         evaluation = T.evaluate(make(20, args.dynamics), agent, n_episodes=100, seed=EVAL_SEED)
         entry = results.run_entry(result, cfg, seed=seed, arms=args.arms, budget=args.episodes,

@@ -12,7 +12,7 @@ noise drawn from a generator seeded ``i``, so every policy meets the same goals.
 - ``OU template <sigma>``: the course template's OU noise (uniform increments)
   alone, as an untrained actor (whose outputs start near 0) explores with it;
 - ``OU gaussian <sigma>``: the fixed OU noise (Gaussian increments) alone;
-- ``controller``: ``reacher_env.jacobian_controller`` with the gains that score
+- ``controller``: ``controller.jacobian_controller`` with the gains that score
   best on 10 tuning episodes (seeds 0-9), from a small grid.
 
 Each dynamics lands in results.json under ``dynamics/<name>``.
@@ -29,12 +29,14 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from dynamics_spec import make_dynamics
 from random_play import parse_dynamics_args
 from reproduce_report import UniformOUNoise
 
 import agent as A
 import reacher_env
 import results
+from controller import jacobian_controller
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 10_000
@@ -82,7 +84,7 @@ def summary(scores: list[float], heights: list[float]) -> dict:
 
 
 def probe(dynamics: str, episodes: int) -> dict:
-    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    env = gym.make(reacher_env.ENV_ID, dynamics=make_dynamics(dynamics))
     physics = env.unwrapped.physics
     runs: dict[str, tuple[list[float], list[float]]] = {}
     for i in range(episodes):
@@ -93,7 +95,7 @@ def probe(dynamics: str, episodes: int) -> dict:
             runs[name][1].append(height)
     # The controller's gains are chosen on their own episodes (seeds 0-9), then scored on the same ones as above.
     def controller(gains: tuple[float, float, float]) -> Callable[[np.ndarray], np.ndarray]:
-        return lambda obs: reacher_env.jacobian_controller(physics, 0, *gains)
+        return lambda obs: jacobian_controller(physics, 0, *gains)
 
     tuning = {gains: np.mean([play(env, controller(gains), s)[0] for s in range(10)])
               for gains in itertools.product(*GAINS.values())}

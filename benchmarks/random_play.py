@@ -30,6 +30,7 @@ import os
 
 import gymnasium as gym
 import numpy as np
+from dynamics_spec import make_dynamics
 
 import reacher_env
 import results
@@ -53,7 +54,7 @@ def course_random_policy(rng: np.random.Generator):
 
 def play(dynamics: str, episodes: int) -> list[float]:
     """Scores of ``episodes`` random one-arm episodes on ``dynamics``, episode i from reset seed 10_000 + i."""
-    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    env = gym.make(reacher_env.ENV_ID, dynamics=make_dynamics(dynamics))
     scores = []
     for i in range(episodes):
         policy = course_random_policy(np.random.default_rng(i))
@@ -109,7 +110,7 @@ def parse_dynamics_args(parser: argparse.ArgumentParser, min_episodes: int) -> a
     if args.episodes < min_episodes:
         parser.error(f"--episodes must be >= {min_episodes}")
     try:
-        [reacher_env.make_dynamics(d) for d in args.dynamics]
+        [make_dynamics(d) for d in args.dynamics]
     except ValueError as e:
         parser.error(str(e))
     return args

@@ -45,7 +45,7 @@ class Row:
     note: str = ""
     """How its runs came about, where that is not plain from the keys (a probe cut short, runs under another key)."""
     achieved_at: str = "circle"
-    """Where its runs' relabelled goals near the hand went (``reacher_env.relabel_goals``; runs before it: circle)."""
+    """Where its runs' relabelled goals near the hand went (``relabel.relabel_goals``; runs before it: circle)."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""

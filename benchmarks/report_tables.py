@@ -88,6 +88,7 @@ from report_rows import (
 
 import agent
 import reacher_env
+import relabel
 import training
 from training import trailing_means
 
@@ -1035,7 +1036,8 @@ def figures(data: dict) -> dict[str, str]:
     made.update(env_one_vs_v5=f"{one['ratio']:.2f}", env_vec_vs_v5=f"{vec['ratio']:.2f}",
                 env_commit=env["commit"][:7], env_machine=cpu_name(env["machine"]),
                 env_episode_seconds=f"{R.MAX_EPISODE_STEPS / one['ours']:.2f}")
-    made.update(hand_spread=f"{R.HAND_GOAL_SPREAD:g}", choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
+    made.update(hand_spread=f"{relabel.HAND_GOAL_SPREAD:g}",
+                choice_seeds=_seeds_text([{"seed": s} for s in CHOICE_SEEDS]),
                 choice_percentile=str(CHOICE_PERCENTILE), choice_share=f"{CHOICE_SOLVED_SHARE:.0%}",
                 choice_min_seeds=str(CHOICE_MIN_SEEDS), choice_budget=str(CHOICE_BUDGET))
     now = _runs_so_far(data, CHOICE_CHEAPER)

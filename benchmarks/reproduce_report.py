@@ -52,6 +52,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 import torch
+from dynamics_spec import make_dynamics
 
 import agent as A
 import reacher_env
@@ -215,7 +216,7 @@ def template_env(dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "
     """
     if hand_obs not in HAND_OBS:
         raise ValueError(f"hand_obs must be 'shoulder' (ours) or 'segment' (the original's), got {hand_obs!r}")
-    settings = dict(dynamics=dynamics, goal_size=goal_size, goal_speed=goal_speed)
+    settings = dict(dynamics=make_dynamics(dynamics), goal_size=goal_size, goal_speed=goal_speed)
     if arms > 1:
         envs = gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point", **settings)
         if hand_obs == "segment":

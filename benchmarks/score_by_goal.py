@@ -22,6 +22,7 @@ import agent as A
 import reacher_env
 import results
 import training as T
+from controller import jacobian_controller
 from model import Actor
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -44,7 +45,7 @@ def main() -> None:
     scores = T.evaluate(envs, actor, args.episodes, args.seed)
     single = gym.make(reacher_env.ENV_ID)
     physics = single.unwrapped.physics
-    controller = T.evaluate(single, lambda s: reacher_env.jacobian_controller(physics), args.episodes, args.seed)
+    controller = T.evaluate(single, lambda s: jacobian_controller(physics), args.episodes, args.seed)
     # Arm i of the vector env played the episode of a single env reset with seed + i.
     speeds = np.array([single.reset(seed=args.seed + i)[0][32] for i in range(args.episodes)])
     print(f"{args.actor}: {args.episodes} greedy episodes from seed {args.seed}, mean {scores.mean():.2f}")

@@ -11,7 +11,9 @@ import pytest
 import torch
 
 import agent as A
+import controller as C
 import reacher_env
+import relabel as L
 import training as T
 from model import Actor
 
@@ -150,7 +152,7 @@ def test_agent_needs_a_relabel_function_for_a_relabel_share():
 
     def relabel(states, next_states, rng, achieved_share):
         calls.append((len(states), achieved_share))
-        return reacher_env.relabel_goals(states, next_states, rng, achieved_share)
+        return L.relabel_goals(states, next_states, rng, achieved_share)
 
     agent = A.Agent(33, 4, DDPG(relabel_share=0.5, relabel_achieved=0.25, warmup=0, batch_size=8, learn_every=1,
                                 learn_updates=1), relabel=relabel)
@@ -300,7 +302,7 @@ class PlainTD3:
 def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
     """Agent.update (stacked critics, fused Adam, foreach Polyak) computes what a plain TD3/DDPG update does."""
     cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05, **fields)  # a clip that bites
-    agent = A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)
+    agent = A.Agent(33, 4, cfg, relabel=L.relabel_goals)
     agent.obs_stats.update(np.random.default_rng(1).normal(2.0, 3.0, (500, 33)))
     agent._sync_normaliser()
     ref = PlainTD3(agent)
@@ -321,7 +323,7 @@ def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
                 # Adam moves a weight by about lr a step whatever its gradient's size, so a near-zero
                 # gradient's rounding can flip one step: the tolerance is a few steps of lr.
                 torch.testing.assert_close(ours.state_dict(), theirs.state_dict(), rtol=0, atol=3 * cfg.lr_critic)
-    for ours, fresh in zip(networks(agent), networks(A.Agent(33, 4, cfg, relabel=reacher_env.relabel_goals)),
+    for ours, fresh in zip(networks(agent), networks(A.Agent(33, 4, cfg, relabel=L.relabel_goals)),
                            strict=True):
         moved = max(moved, max((p - q).abs().max().item() for p, q in zip(ours.parameters(), fresh.parameters(),
                                                                             strict=True)))
@@ -642,7 +644,7 @@ def test_many_arm_default_trains_saves_and_loads(tmp_path):
     cfg = A.DDPGConfig.for_arms(3, buffer_size=5000, batch_size=32, warmup=64, learn_updates=2,
                                 actor_units=(32, 32), critic_units=(32, 32), seed=3)
     assert cfg.twin_critics and cfg.policy_delay == 2 and cfg.relabel_share > 0
-    agent = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+    agent = A.Agent(33, 4, cfg, num_arms=3, relabel=L.relabel_goals)
     select = reacher_env.ReacherVectorEnv(num_envs=3, max_episode_steps=40)
     result = T.train(envs, agent, n_episodes=2, checkpoint_dir=tmp_path, progress=False,
                      select_env=select, select_every=1)
@@ -650,7 +652,7 @@ def test_many_arm_default_trains_saves_and_loads(tmp_path):
     # Learning phases every 10 steps from step 30, when the buffer (3 rows a step) first holds warmup's 64.
     assert len(result.scores) == 2 and agent.updates == len(range(30, 81, 10)) * cfg.learn_updates
     # The files hold the weights that played the selection round best: loaded, they score that again.
-    loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=reacher_env.relabel_goals)
+    loaded = A.Agent(33, 4, cfg, num_arms=3, relabel=L.relabel_goals)
     loaded.load(tmp_path / "checkpoint_actor.pth", tmp_path / "checkpoint_critic.pth")
     best_episode, best_score = max(result.selection, key=lambda pair: pair[1])
     assert result.checkpoint_episode == best_episode
@@ -692,7 +694,7 @@ def test_evaluate_scores_a_policy_with_a_known_result():
     """evaluate() sums each episode's rewards: the Jacobian controller's scores, episode by episode."""
     env = gym.make(reacher_env.ENV_ID, max_episode_steps=300)
     physics = env.unwrapped.physics
-    controller = lambda s: reacher_env.jacobian_controller(physics)  # noqa: E731
+    controller = lambda s: C.jacobian_controller(physics)  # noqa: E731
     scores = T.evaluate(env, controller, n_episodes=3, seed=7)
     expected = []
     for i in range(3):  # the same episodes, summed by hand

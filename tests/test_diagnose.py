@@ -11,6 +11,7 @@ import pytest
 
 import agent as A
 import reacher_env
+import relabel as L
 import training as T
 
 
@@ -23,7 +24,7 @@ def short_env(arms: int = 1, steps: int = 60) -> gym.Env | gym.vector.VectorEnv:
 def small_agent(env, arms: int = 1, **overrides) -> A.Agent:
     cfg = A.DDPGConfig.for_arms(arms, seed=3, warmup=64, batch_size=32, learn_every=5, learn_updates=2,
                                 actor_units=(32, 16), critic_units=(32, 16), **overrides)
-    return A.Agent(33, 4, cfg, num_arms=arms, relabel=reacher_env.goal_relabeller(env))
+    return A.Agent(33, 4, cfg, num_arms=arms, relabel=L.goal_relabeller(env))
 
 
 @pytest.mark.parametrize("arms", [1, 3])

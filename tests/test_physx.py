@@ -173,16 +173,3 @@ def test_arm_i_of_the_20_arm_env_equals_a_single_env():
             np.testing.assert_allclose(obs_v[i], obs, rtol=0, atol=1e-5)
             assert r_v[i] == reward and tr_v[i] == truncated
     assert tr_v.all()
-
-
-def test_physx_is_an_entry_whose_hinge_terms_are_refused():
-    physx = R.make_dynamics("physx")
-    assert physx == R.DYNAMICS["physx"] and physx.stepping == "physx" and R.DEFAULT_DYNAMICS == "damped"
-    assert (physx.joint_damping, physx.joint_armature, physx.angular_drag) == (0.0, 0.0, R.ANGULAR_DRAG)
-    assert R.DYNAMICS["damped"].stepping == R.DYNAMICS["unity"].stepping == "euler"
-    assert R.make_dynamics("unity:stepping=physx") == physx
-    for bad, why in (("physx:joint_damping=5", "needs joint_damping=0"), ("physx:speed_bound=hinge", "speed_bound"),
-                     ("damped:stepping=physx", "needs"), ("unity:stepping=rk4", "bad value")):
-        with pytest.raises(ValueError, match=why):
-            R.make_dynamics(bad)
-    assert "physx" in R.differences_table()

@@ -1,8 +1,8 @@
-"""Tests of reacher_env: API, constants, seeding, physics, controller, vector env, rendering."""
+"""Tests of reacher_env: API, seeding, physics, the controller that solves it, vector env, rendering."""
 
 from __future__ import annotations
 
-import dataclasses
+import inspect
 import math
 import os
 
@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+import controller as C
 import reacher_env as R
 
 
@@ -43,15 +44,16 @@ def test_step_types_and_space():
     assert obs.dtype == np.float32 and env.observation_space.contains(obs)
 
 
-def test_documented_constants_match_code():
+def test_spaces_tick_and_rest_pose_are_the_originals():
     env = R.ReacherEnv()
     assert env.observation_space.shape == (33,) == (R.OBS_SIZE,)
     assert env.action_space.shape == (4,) == (R.ACTION_SIZE,)
     assert np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
-    assert R.MAX_STEP_REWARD == pytest.approx(0.04) and R.MAX_EPISODE_REWARD == pytest.approx(40)
     m = env.physics.model
-    assert m.opt.timestep == pytest.approx(0.02) and R.TICKS_PER_STEP == 4
-    assert m.nu == 0 and R.TORQUE_SCALE == 150.0  # actions are external torques, not actuators
+    assert m.nu == 0  # actions are external torques, not actuators
+    env.reset(seed=0)
+    env.step(np.zeros(4))
+    assert m.opt.timestep == pytest.approx(0.02) and env.physics.data.time == pytest.approx(4 * 0.02)  # 4 ticks
     # The goal circles at radius 8, 1 below the shoulder, and the rest pose is 13 deep.
     for seed in range(5):
         obs, _ = env.reset(seed=seed)
@@ -74,7 +76,7 @@ def test_action_is_a_clipped_world_torque_of_150_on_each_segment():
     ph.set_actions(action[None, :])
     ph.forward()
     applied = (d.qfrc_smooth - d.qfrc_passive + d.qfrc_bias)[:4]  # hinge torques of the two torques
-    _, rot_upper, rot_lower = ph.jacobians(0)
+    _, rot_upper, rot_lower = C.jacobians(ph, 0)
     expected = rot_upper.T @ (150.0 * np.array([1.0, -0.5, 0.0])) + rot_lower.T @ (150.0 * np.array([0.3, -1.0, 0.0]))
     assert np.allclose(applied, expected, atol=1e-9)
     assert np.abs(expected).max() > 50  # the test is not vacuous
@@ -114,7 +116,7 @@ def test_reward_is_per_tick_touch_count():
     rewards = set()
     env.reset(seed=0)
     for _ in range(400):
-        _, r, *_ = env.step(R.jacobian_controller(phys))
+        _, r, *_ = env.step(C.jacobian_controller(phys))
         rewards.add(round(r, 10))
     assert rewards <= {0.0, 0.01, 0.02, 0.03, 0.04}
     assert 0.04 in rewards and 0.0 in rewards
@@ -130,10 +132,10 @@ def test_touch_test_matches_hand_goal_distance():
     rng = np.random.default_rng(0)
     for tick in range(4000):
         if tick % 4 == 0:  # a noisy controller: it brushes the goal's edge often
-            action = np.clip(R.jacobian_controller(phys) + rng.normal(0, 1.0, 4), -1, 1)
+            action = np.clip(C.jacobian_controller(phys) + rng.normal(0, 1.0, 4), -1, 1)
         phys.set_actions(action[None, :])
         touched = int(phys.advance(1)[0])
-        hand, goal, *_ = phys.arm_state(0)
+        hand, goal, *_ = C.arm_state(phys, 0)
         dist = float(np.linalg.norm(hand - goal))
         if abs(dist - bound) > 1e-6:
             assert touched == (dist < bound), (dist, touched)
@@ -153,7 +155,7 @@ def test_random_policy_scores_below_one():
 def test_jacobian_controller_solves_the_task(dynamics, gains):
     env = gym.make(R.ENV_ID, dynamics=dynamics)
     phys = env.unwrapped.physics
-    scores = [run_episode(env, lambda: R.jacobian_controller(phys, **gains), 1000 + s) for s in range(20)]
+    scores = [run_episode(env, lambda: C.jacobian_controller(phys, **gains), 1000 + s) for s in range(20)]
     assert np.mean(scores) >= 35.0, scores
 
 
@@ -344,6 +346,12 @@ def test_the_observation_layout_tiles_the_33_columns_in_order():
     assert len(R.observation_table().splitlines()) == 2 + len(fields)
 
 
+def test_the_env_docstring_holds_the_observation_and_difference_tables_as_the_code_renders_them():
+    doc = inspect.cleandoc(R.ReacherEnv.__doc__)
+    for table in (R.observation_table(), R.differences_table()):
+        assert f"\n{table}\n" in doc
+
+
 def test_goal_lights_up_on_touching_frames():
     env = gym.make(R.ENV_ID, render_mode="rgb_array", width=160, height=160)
     env.reset(seed=1)
@@ -356,12 +364,15 @@ def test_goal_lights_up_on_touching_frames():
         others = [c for c in range(3) if c != main]
         return float(((frame[..., main] - frame[..., others].max(axis=-1)) > 60).mean())
 
-    assert physics.touch_gaps()[0] > 0
+    def gap() -> float:  # the hand-goal distance sensor, < 0 while they touch
+        return float(physics.data.sensor("touch_gap_0").data[0])
+
+    assert gap() > 0
     off = colour_share(R.GOAL_OFF_RGBA), colour_share(R.GOAL_ON_RGBA)
     touching = 0
     for _ in range(200):
-        env.step(R.jacobian_controller(physics))
-        if physics.touch_gaps()[0] < 0:
+        env.step(C.jacobian_controller(physics))
+        if gap() < 0:
             touching += 1
             if touching == 5:
                 break
@@ -482,173 +493,6 @@ def test_rgb_array_frames():
     envs = R.ReacherVectorEnv(num_envs=3, render_mode="rgb_array")
     envs.reset(seed=0)
     assert envs.render().std() > 10
-
-
-# --- rewards from observations, and goal relabelling ------------------------------
-def noisy_controller_steps(seed: int, steps: int, noise: float, actions=None):
-    """Observations, next observations, rewards and actions of a controller with Gaussian noise."""
-    env = R.ReacherEnv()
-    obs, _ = env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    out = []
-    for t in range(steps):
-        if actions is None:
-            a = np.clip(R.jacobian_controller(env.physics) + rng.normal(0, noise, 4), -1, 1).astype(np.float32)
-        else:
-            a = actions[t]
-        obs2, r, *_ = env.step(a)
-        out.append((obs, obs2, r, a))
-        obs = obs2
-    s, s2, r, a = (np.array(x) for x in zip(*out, strict=True))
-    return s, s2, r, a
-
-
-def test_step_rewards_equal_the_env_rewards():
-    runs = [noisy_controller_steps(seed, 600, noise) for seed, noise in ((0, 0.3), (1, 0.6), (2, 1.0))]
-    s, s2, r = (np.concatenate([run[i] for run in runs]) for i in range(3))
-    partial = np.isin(np.round(r, 2), (0.01, 0.02, 0.03))
-    assert partial.sum() >= 20, "enough steps where the hand enters or leaves the goal mid-step"
-    assert np.array_equal(R.step_rewards(s, s2), r)
-    assert R.step_rewards(s, s2, goal_size=1.0).sum() < r.sum()  # goal_size is used
-
-
-def test_goal_does_not_change_the_arm_so_swapped_goals_give_real_steps():
-    """The premise of relabelling: the same actions move the arm alike under any goal."""
-    s, s2, r, actions = noisy_controller_steps(0, 300, 0.3)
-    t, t2, q, _ = noisy_controller_steps(5, 300, 0.0, actions=actions)  # another goal, the same actions
-    goal = np.r_[26:29, 32]
-    arm = np.setdiff1d(np.arange(33), goal)
-    assert np.array_equal(s[:, arm], t[:, arm]) and not np.allclose(s[:, goal], t[:, goal])
-    swapped, swapped2 = s.copy(), s2.copy()
-    swapped[:, goal], swapped2[:, goal] = t[:, goal], t2[:, goal]
-    assert np.array_equal(R.step_rewards(swapped, swapped2), q)
-
-
-def test_relabel_goals_draws_goals_as_a_reset_does():
-    s, s2, _, _ = noisy_controller_steps(0, 400, 0.3)
-    new, new2 = s.copy(), s2.copy()
-    rewards = R.relabel_goals(new, new2, np.random.default_rng(0), goal_speed=0.5)
-    goal = np.r_[26:29, 32]
-    arm = np.setdiff1d(np.arange(33), goal)
-    assert np.array_equal(new[:, arm], s[:, arm]) and np.array_equal(new2[:, arm], s2[:, arm])
-    for obs in (new, new2):
-        assert np.allclose(np.hypot(obs[:, 26], obs[:, 27]), R.GOAL_ORBIT_RADIUS)
-        assert np.all(obs[:, 28] == R.GOAL_HEIGHT)
-    speed = new[:, 32]
-    assert np.array_equal(speed, new2[:, 32]) and np.abs(speed).max() <= 0.5 and speed.std() > 0.1
-    turn = np.degrees(np.arctan2(new2[:, 27], new2[:, 26]) - np.arctan2(new[:, 27], new[:, 26]))
-    assert np.allclose((turn + 180) % 360 - 180, -R.TICKS_PER_STEP * speed, atol=1e-3)
-    angles = np.degrees(np.arctan2(new[:, 27], new[:, 26])) % 360
-    assert np.histogram(angles, bins=4, range=(0, 360))[0].min() > 60  # spread round the circle
-    assert np.array_equal(rewards, R.step_rewards(new, new2))
-    assert 0 < rewards.mean() < 0.04
-    again = s.copy(), s2.copy()
-    assert np.array_equal(R.relabel_goals(*again, np.random.default_rng(0), goal_speed=0.5), rewards)
-
-
-def test_goal_relabeller_pays_what_its_env_pays():
-    """Bound to an env of another goal size and speed, relabelled rewards are what that env's steps would pay."""
-    env = R.ReacherEnv(goal_size=3.0, goal_speed=0.5)
-    obs, _ = env.reset(seed=0)
-    rng = np.random.default_rng(0)
-    rows = []
-    for _ in range(400):
-        a = np.clip(R.jacobian_controller(env.physics) + rng.normal(0, 0.3, 4), -1, 1).astype(np.float32)
-        obs2, r, *_ = env.step(a)
-        rows.append((obs, obs2, r))
-        obs = obs2
-    s, s2, r = (np.array(x) for x in zip(*rows, strict=True))
-    assert r.sum() > 0 and np.array_equal(R.step_rewards(s, s2, goal_size=3.0), r)  # the env's own pay
-    assert not np.array_equal(R.step_rewards(s, s2), r)  # the default goal size would pay otherwise
-    relabel = R.goal_relabeller(gym.wrappers.TimeLimit(env, 1000))
-    new, new2 = s.copy(), s2.copy()
-    rewards = relabel(new, new2, np.random.default_rng(1), 1.0)  # every goal near the hand: many touches
-    assert rewards.sum() > 0 and np.array_equal(rewards, R.step_rewards(new, new2, goal_size=3.0))
-    assert np.abs(new[:, 32]).max() <= 0.5  # speeds drawn at the env's goal_speed
-    assert R.goal_relabeller(R.ReacherVectorEnv(num_envs=2, goal_size=3.0)).keywords["goal_size"] == 3.0
-    with pytest.raises(TypeError, match="DoubleJointedArm"):
-        R.goal_relabeller(gym.make("Pendulum-v1"))
-    with pytest.raises(ValueError, match="deviation"):
-        R.goal_relabeller(R.ReacherEnv(deviation=0.1, deviation_freq=1.0))
-
-
-def test_step_rewards_reject_bad_shapes():
-    with pytest.raises(ValueError, match=r"\(B, 33\)"):
-        R.step_rewards(np.zeros((4, 33)), np.zeros((3, 33)))
-    with pytest.raises(ValueError, match=r"\(B, 33\)"):
-        R.relabel_goals(np.zeros(33), np.zeros(33), np.random.default_rng(0))
-    with pytest.raises(TypeError, match="in place"):
-        R.relabel_goals(np.zeros((2, 33)).tolist(), np.zeros((2, 33)), np.random.default_rng(0))
-    with pytest.raises(TypeError, match="in place"):
-        R.relabel_goals(np.zeros((2, 33)), np.zeros((2, 33), dtype=int), np.random.default_rng(0))
-
-
-def test_relabel_goals_near_the_hand():
-    s, s2, _, _ = noisy_controller_steps(5, 400, 0.3)
-    plain = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0))
-    zero = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=0.0)
-    assert np.array_equal(plain, zero)  # share 0 draws exactly what the plain call draws
-    near_s, near_s2 = s.copy(), s2.copy()
-    near = R.relabel_goals(near_s, near_s2, np.random.default_rng(0), achieved_share=1.0, achieved_spread=0.2)
-    goal, hand = near_s[:, R.OBS["goal_pos"]], s[:, R.OBS["hand_pos"]]
-    gap = np.angle(np.exp(1j * (np.arctan2(goal[:, 1], goal[:, 0]) - np.arctan2(hand[:, 1], hand[:, 0]))))
-    assert np.abs(gap).max() < 5 * 0.2 and 0.15 < gap.std() < 0.25  # on the hand's angle, spread 0.2
-    assert np.allclose(np.hypot(goal[:, 0], goal[:, 1]), R.GOAL_ORBIT_RADIUS, atol=1e-4)  # still on the circle
-    assert np.array_equal(near, R.step_rewards(near_s, near_s2))  # the rewards are the new goals' own
-    assert (near > 0).mean() > 3 * max((plain > 0).mean(), 0.01)  # goals near the hand pay far more often
-    half = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(1), achieved_share=0.5, achieved_spread=0.2)
-    assert 0.35 * (near > 0).mean() < (half > 0).mean() < 0.65 * (near > 0).mean()  # about half the rows
-    with pytest.raises(ValueError, match="achieved_share"):
-        R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=1.5)
-
-
-def test_relabel_goals_at_the_hand_pay_where_goals_on_the_circle_do_not():
-    runs = [noisy_controller_steps(seed, 400, noise) for seed, noise in ((6, 2.0), (7, 3.0))]  # a flailing arm
-    s, s2 = (np.concatenate([run[i] for run in runs]) for i in range(2))
-    at_s, at_s2 = s.copy(), s2.copy()
-    at = R.relabel_goals(at_s, at_s2, np.random.default_rng(0), achieved_share=1.0, achieved_at="hand")
-    assert np.array_equal(at, R.step_rewards(at_s, at_s2))  # the rewards are the new goals' own
-    # Where the hand is at the goals' height but off their circle, goals near it on the circle rarely pay;
-    # goals at the hand do.
-    hand = s[:, R.OBS["hand_pos"]]
-    radius = np.hypot(hand[:, 0], hand[:, 1])
-    off = (np.abs(hand[:, 2] - R.GOAL_HEIGHT) < 1) & (np.abs(radius - R.GOAL_ORBIT_RADIUS) > 2.5)
-    assert off.sum() >= 15
-    circle = R.relabel_goals(s[off], s2[off], np.random.default_rng(0), achieved_share=1.0)
-    assert (at[off] > 0).mean() > 0.8 and (circle > 0).mean() < 0.3
-    goal, goal2, hand2 = at_s[:, R.OBS["goal_pos"]], at_s2[:, R.OBS["goal_pos"]], s2[:, R.OBS["hand_pos"]]
-    assert np.all(goal[:, 2] == R.GOAL_HEIGHT) and np.all(goal2[:, 2] == R.GOAL_HEIGHT)
-    offset = goal2[:, :2] - hand2[:, :2]  # the next goal: the next hand's place, spread on each axis
-    assert abs(offset.mean()) < 0.2 and 0.8 * R.HAND_GOAL_SPREAD < offset.std() < 1.2 * R.HAND_GOAL_SPREAD
-    turn = np.radians(R.TICKS_PER_STEP * at_s[:, R.OBS["goal_speed"].start])  # the goal turns as the env's does
-    moved = np.column_stack([np.cos(turn) * goal[:, 0] + np.sin(turn) * goal[:, 1],
-                             -np.sin(turn) * goal[:, 0] + np.cos(turn) * goal[:, 1]])
-    assert np.allclose(moved, goal2[:, :2], atol=1e-4)
-    assert np.all(np.abs(at_s2[:, R.OBS["goal_speed"]]) <= R.GOAL_SPEED)
-    plain = R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_at="hand")
-    assert np.array_equal(plain, R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0)))  # share 0
-    with pytest.raises(ValueError, match="achieved_at"):
-        R.relabel_goals(s.copy(), s2.copy(), np.random.default_rng(0), achieved_share=0.5, achieved_at="feet")
-    with pytest.raises(ValueError, match="achieved_at"):
-        R.goal_relabeller(R.ReacherEnv(), achieved_at="feet")
-    bound = R.goal_relabeller(R.ReacherEnv(), achieved_at="hand")
-    assert np.array_equal(bound(s.copy(), s2.copy(), np.random.default_rng(0), 1.0), at)
-
-
-def test_a_dynamics_spec_changes_the_named_fields_of_an_entry_and_bad_ones_say_why():
-    assert R.make_dynamics("damped") == R.DYNAMICS["damped"]
-    probe = R.make_dynamics("unity:joint_damping=5,joint_armature=0.5")
-    assert probe == dataclasses.replace(R.DYNAMICS["unity"], joint_damping=5.0, joint_armature=0.5)
-    env = gym.make(R.ENV_ID, dynamics="damped:joint_damping=40,angular_drag=0.05")
-    model = env.unwrapped.physics.model
-    hinges = [model.joint(f"{j}_0").dofadr[0] for j in ("shoulder_x", "shoulder_y", "elbow_x", "elbow_y")]
-    assert model.dof_damping[hinges].tolist() == [40.0] * 4 and env.unwrapped.physics.dynamics.angular_drag == 0.05
-    assert R.make_dynamics("damped:speed_bound=body,hand_in_mass=1").speed_bound == "body"
-    for bad, why in (("bouncy", "one of"), ("damped:damping=3", "not field=value"),
-                     ("damped:joint_damping=-1", "bad value"), ("damped:speed_bound=joint", "bad value"),
-                     ("damped:hand_in_mass=yes", "bad value")):
-        with pytest.raises(ValueError, match=why):
-            gym.make(R.ENV_ID, dynamics=bad)
 
 
 def capsule_inertia(mass: float, radius: float, cylinder: float) -> tuple[float, float]:
