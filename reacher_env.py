@@ -1048,7 +1048,7 @@ class ReacherEnv(_ArmsEnv, gym.Env):
 
     By default, hinge damping 20 stands in for the drag and keeps the arm
     from swinging freely. Report.md measures random play, a hand-written
-    controller and the original report's DDPG on both dynamics.
+    controller and the original report's DDPG on each dynamics.
     """  # noqa: E501 (the tables' rows; a test holds them to observation_table() and differences_table())
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": int(1 / (TICK * TICKS_PER_STEP))}

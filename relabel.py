@@ -6,8 +6,8 @@ observations; :func:`relabel_goals` gives stored steps fresh goals and returns t
 paid; :func:`goal_relabeller` binds it to an env's goal size and speed, for the agent's replay buffer
 (``agent.Agent(..., relabel=relabel.goal_relabeller(env))``, ``agent.DDPGConfig.relabel_share``).
 
-The env pays from MuJoCo's distance sensor at every tick (``reacher_env.ArmPhysics.advance``); this module
-needs only the observations, and NumPy.
+The env pays from MuJoCo's distance sensor at every tick (``reacher_env.ArmPhysics.advance``); these
+functions read only the observations.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def step_rewards(states: np.ndarray, next_states: np.ndarray, goal_size: float =
     (its velocity is the lower arm's, plus the lower arm's spin times the
     lever from its centre to the hand), and the goal turns by its speed each
     tick. On the steps of a noisy controller this gives the env's reward
-    exactly (``tests/test_reacher_env.py``). It assumes no goal wobble
+    exactly (``tests/test_relabel.py``). It assumes no goal wobble
     (``deviation`` 0, the original task).
 
     Args:
