@@ -495,6 +495,19 @@ def test_rgb_array_frames():
     assert envs.render().std() > 10
 
 
+def test_import_sets_no_backend_and_a_machine_with_no_display_still_renders_frames():
+    import subprocess
+    import sys
+
+    script = ("import os, reacher_env as R; assert 'MUJOCO_GL' not in os.environ; "
+              "env = R.ReacherEnv(render_mode='rgb_array', width=64, height=64); env.reset(seed=0); "
+              "print(env.render().std() > 10, os.environ['MUJOCO_GL'])")
+    environ = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=environ,
+                         cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert out.returncode == 0 and out.stdout.split() == ["True", "egl"], out.stderr
+
+
 def capsule_inertia(mass: float, radius: float, cylinder: float) -> tuple[float, float]:
     """A uniform capsule's moments about its centre (about its axis, across it), as PhysX derives a collider's."""
     v_cyl, v_caps = math.pi * radius**2 * cylinder, 4 / 3 * math.pi * radius**3
