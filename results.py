@@ -219,7 +219,7 @@ def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, 
         critic: The critic's architecture: ``"paper"``, the DDPG paper's (the action enters at the second layer).
         layer_norm: Whether the networks had layer norm.
         final_init: The bound of the uniform initialisation of each network's last layer.
-        achieved_at: Where relabelled goals near the hand went (``reacher_env.ACHIEVED_AT``).
+        achieved_at: Where relabelled goals near the hand went (``relabel.ACHIEVED_AT``).
         hand_obs: The hand's observation columns: ``"shoulder"`` (ours) or ``"segment"`` (the original's,
             a probe of ``benchmarks/reproduce_report.py``).
         goal_size: The goal's diameter.

@@ -23,6 +23,7 @@ from records import EVAL_SEED, make_env
 
 import agent as A
 import reacher_env
+import relabel
 import results
 import training as T
 
@@ -43,8 +44,8 @@ def main() -> None:
     parser.add_argument("--prefix", default="solve", help="first part of the results key (tuning: a probe)")
     parser.add_argument("--checkpoint-dir", default=None,
                         help="keep each seed's best weights here (<dir>/seed<seed>/checkpoint_*.pth)")
-    parser.add_argument("--achieved-at", choices=reacher_env.ACHIEVED_AT, default="circle",
-                        help="probe: where relabelled goals near the hand go (reacher_env.relabel_goals)")
+    parser.add_argument("--achieved-at", choices=relabel.ACHIEVED_AT, default="circle",
+                        help="probe: where relabelled goals near the hand go (relabel.relabel_goals)")
     parser.add_argument("--progress", action="store_true", help="show train()'s progress bar")
     parser.add_argument("--threads", type=int, default=None,
                         help="torch threads (default: torch's own choice; 1 for two seeds side by side)")
@@ -63,8 +64,7 @@ def main() -> None:
         cfg = A.DDPGConfig.for_arms(args.arms, args.preset, seed=seed, **overrides)
         env = make_env(args.arms, args.dynamics)
         # The Agent uses relabel only when cfg.relabel_share is above 0.
-        relabel = reacher_env.goal_relabeller(env, args.achieved_at)
-        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel)
+        agent = A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel.goal_relabeller(env, args.achieved_at))
         checkpoint_dir = None
         if args.checkpoint_dir is not None:
             checkpoint_dir = os.path.join(args.checkpoint_dir, f"seed{seed}")

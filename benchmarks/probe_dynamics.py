@@ -13,7 +13,7 @@ actions or noise drawn from a generator seeded ``i``, so every policy meets the 
   - ``OU template <sigma>``: the course template's OU noise (uniform increments) alone, as an untrained
     actor (whose outputs start near 0) explores with it;
   - ``OU gaussian <sigma>``: the fixed OU noise (Gaussian increments) alone;
-  - ``controller``: ``reacher_env.jacobian_controller`` with the gains that score best on 10 tuning
+  - ``controller``: ``controller.jacobian_controller`` with the gains that score best on 10 tuning
     episodes (seeds 0-9), from a small grid.
 
 - ``random`` (``--episodes 300``) plays the course notebook's random agent as a distribution and records
@@ -43,10 +43,12 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 from course import FIT_LEVEL, PUBLIC_RANDOM, UniformOUNoise
+from dynamics_spec import make_dynamics
 
 import agent as A
 import reacher_env
 import results
+from controller import jacobian_controller
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EVAL_SEED = 10_000
@@ -63,7 +65,7 @@ def course_random_policy(rng: np.random.Generator) -> Callable[[np.ndarray], np.
 
 def random_scores(dynamics: str, episodes: int) -> list[float]:
     """Scores of ``episodes`` random one-arm episodes on ``dynamics``, episode i from reset seed 10_000 + i."""
-    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    env = gym.make(reacher_env.ENV_ID, dynamics=make_dynamics(dynamics))
     scores = [round(play(env, course_random_policy(np.random.default_rng(i)), EVAL_SEED + i)[0], 4)
               for i in range(episodes)]
     env.close()
@@ -145,7 +147,7 @@ def summary(scores: list[float], heights: list[float]) -> dict:
 
 
 def probe(dynamics: str, episodes: int) -> dict:
-    env = gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+    env = gym.make(reacher_env.ENV_ID, dynamics=make_dynamics(dynamics))
     physics = env.unwrapped.physics
     runs: dict[str, tuple[list[float], list[float]]] = {}
     for i in range(episodes):
@@ -156,7 +158,7 @@ def probe(dynamics: str, episodes: int) -> dict:
             runs[name][1].append(height)
     # The controller's gains are chosen on their own episodes (seeds 0-9), then scored on the same ones as above.
     def controller(gains: tuple[float, float, float]) -> Callable[[np.ndarray], np.ndarray]:
-        return lambda obs: reacher_env.jacobian_controller(physics, 0, *gains)
+        return lambda obs: jacobian_controller(physics, 0, *gains)
 
     tuning = {gains: np.mean([play(env, controller(gains), s)[0] for s in range(10)])
               for gains in itertools.product(*GAINS.values())}
@@ -213,7 +215,7 @@ def main() -> None:
     if args.episodes < args.least:
         parser.error(f"--episodes must be >= {args.least}")
     try:
-        [reacher_env.make_dynamics(d) for d in args.dynamics]
+        [make_dynamics(d) for d in args.dynamics]
     except ValueError as e:
         parser.error(str(e))
     args.run(args)

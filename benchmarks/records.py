@@ -16,6 +16,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from dynamics_spec import make_dynamics
 
 import reacher_env
 
@@ -24,11 +25,12 @@ EVAL_SEED = 10_000
 
 
 def make_env(arms: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS) -> gym.Env | gym.vector.VectorEnv:
-    """The arm a benchmark trains on: one env, or a vector env of ``arms`` arms."""
+    """The arm a benchmark trains on: one env, or a vector env of ``arms`` arms, on ``dynamics`` (a spec)."""
+    physics = make_dynamics(dynamics)
     if arms == 1:
-        return gym.make(reacher_env.ENV_ID, dynamics=dynamics)
+        return gym.make(reacher_env.ENV_ID, dynamics=physics)
     return gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point",
-                        dynamics=dynamics)
+                        dynamics=physics)
 
 
 NEVER_LEARNT_BELOW = 10.0

@@ -53,6 +53,7 @@ from records import make_env
 
 import agent as A
 import reacher_env
+import relabel
 import results
 import training as T
 
@@ -141,7 +142,7 @@ def filled_agent(module: ModuleType, cfg: A.DDPGConfig, data: tuple) -> object:
     """
     known = {f.name for f in dataclasses.fields(module.DDPGConfig)}
     cfg = module.DDPGConfig(**{k: v for k, v in dataclasses.asdict(cfg).items() if k in known})
-    agent = module.Agent(S, ACT, cfg, "cpu", relabel=reacher_env.relabel_goals)
+    agent = module.Agent(S, ACT, cfg, "cpu", relabel=relabel.relabel_goals)
     agent.memory.add(*data)
     agent.obs_stats.update(data[3])
     agent._sync_normaliser()
@@ -287,7 +288,7 @@ def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]
     runs = []
     for n in threads:
         env = gym.make(reacher_env.ENV_ID)
-        learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=reacher_env.goal_relabeller(env))
+        learner = A.Agent(S, ACT, A.DDPGConfig(seed=0), relabel=relabel.goal_relabeller(env))
         torch.set_num_threads(n)
         T.rollout(env, learner.act, seed=0, on_step=learner.step)  # 1000 transitions: the warm-up
         runs.append((n, env, learner))
@@ -402,7 +403,7 @@ def episode_budget(args: argparse.Namespace) -> None:
         # warmup 0: every timed episode runs its full schedule of learning phases.
         cfg = A.DDPGConfig.for_arms(args.arms, **{"warmup": 0, "seed": 0, **fields})
         env = make_env(args.arms)
-        runs[name] = (env, A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=reacher_env.goal_relabeller(env)))
+        runs[name] = (env, A.Agent(33, 4, cfg, "cpu", num_arms=args.arms, relabel=relabel.goal_relabeller(env)))
     seconds: dict[str, list[float]] = {name: [] for name in VARIANTS}
     updates: dict[str, set[int]] = {name: set() for name in VARIANTS}  # counted, not computed from the schedule
     for r in range(args.rounds + 1):
