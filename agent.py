@@ -31,7 +31,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from gymnasium.wrappers.utils import RunningMeanStd
 from torch.profiler import record_function
 
@@ -91,10 +90,6 @@ class DDPGConfig:
     """Bound on each target-action noise draw (TD3's c)."""
     policy_delay: int = 1
     """Critic updates per actor and target update (TD3: 2; DDPG: 1)."""
-    saturation_penalty: float = 0.0
-    """Actor-loss weight of the squared excess of pre-tanh outputs over ``saturation_bound`` (0: none)."""
-    saturation_bound: float = 2.0
-    """Pre-tanh size the saturation penalty leaves free."""
     actor_units: tuple[int, int] = (256, 128)
     """Hidden layer sizes of the actor."""
     critic_units: tuple[int, int] = (256, 128)
@@ -118,7 +113,7 @@ class DDPGConfig:
         if not 0.0 < self.ou_sigma_decay <= 1.0:
             raise ValueError(f"ou_sigma_decay must be in (0, 1], got {self.ou_sigma_decay!r}")
         for name in ("weight_decay", "ou_theta", "ou_sigma", "ou_sigma_min", "critic_grad_clip", "warmup",
-                     "target_noise", "target_noise_clip", "saturation_penalty", "saturation_bound"):
+                     "target_noise", "target_noise_clip"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         for name in ("relabel_share", "relabel_achieved"):
@@ -548,14 +543,7 @@ class Agent:
         # The actor: ascend the first critic's Q(s, mu(s)). Only the actor's gradients are asked for, so
         # the backward pass skips the critic's weight gradients (its next step would clear them anyway).
         with self._part("actor"):
-            pre = self.actor.preactivation(z)
-            actor_loss = -self.critics.from_standardised(z, torch.tanh(pre), first=1).mean()
-            if cfg.saturation_penalty > 0:
-                # Trap: where |a| nears 1 the tanh passes the critic's gradient almost not at all, so an
-                # actor driven to its bounds can stay there for good. The hinge pulls only pre-activations
-                # beyond the bound back, so it leaves the policy inside the bound alone.
-                excess = F.relu(pre.abs() - cfg.saturation_bound)
-                actor_loss = actor_loss + cfg.saturation_penalty * excess.pow(2).mean()
+            actor_loss = -self.critics.from_standardised(z, self.actor.from_standardised(z), first=1).mean()
             self.actor_optimizer.zero_grad(set_to_none=True)
             actor_loss.backward(inputs=self._actor_params)
             self.actor_optimizer.step()

@@ -105,16 +105,9 @@ class Actor(_Normalised):
 
         Lets a learner standardise a batch once for several networks.
         """
-        return torch.tanh(self.preactivation(z))
-
-    def preactivation(self, z: torch.Tensor) -> torch.Tensor:
-        """The last layer's output before its tanh, on standardised states: (B, S) -> (B, A).
-
-        A learner reads it to keep the tanh off its flat ends, where it passes almost no gradient.
-        """
         x = torch.relu(self.fc1(z))
         x = torch.relu(self.fc2(x))
-        return self.fc3(x)
+        return torch.tanh(self.fc3(x))
 
 
 class Critic(_Normalised):

@@ -51,11 +51,13 @@ class Row:
     """How its runs came about, where that is not plain from the keys (a probe cut short, runs under another key)."""
     achieved_at: str = "circle"
     """Where its runs' relabelled goals near the hand went (``relabel.relabel_goals``)."""
+    removed: dict[str, Any] = field(default_factory=dict)
+    """Fields its runs set that the code no longer has (a candidate not chosen), with the values they held."""
 
     def config(self, seed: int) -> dict[str, Any]:
         """The config the row's run on ``seed`` trained with, as results.json holds it (tuples as lists)."""
         cfg = agent.DDPGConfig.for_arms(self.arms, self.preset, seed=seed, **self.fields)
-        return json.loads(json.dumps(dataclasses.asdict(cfg)))
+        return {**json.loads(json.dumps(dataclasses.asdict(cfg))), **self.removed}
 
     def seeds(self, *seeds: int) -> Row:
         """This row with the runs of ``seeds`` only."""
@@ -140,8 +142,8 @@ CHOICE_AT_HAND = Row("the cheaper schedule, relabelled goals at the hand",
                      note="stopped after its first seed, which it did not solve where the default did")
 CHOICE_SATURATION = Row("the cheaper schedule, the saturation penalty",
                         run_keys("tuning", 1, "_saturation", list(CHOICE_SEEDS)),
-                        fields=dict(SCHEDULE_5X256, saturation_penalty=1.0),
-                        note="hardest seeds first: 103 and 107, then 100-102")
+                        fields=SCHEDULE_5X256, removed=dict(saturation_penalty=1.0, saturation_bound=2.0),
+                        note="hardest seeds first: 103 and 107, then 100-102; the penalty, not chosen, has gone")
 CHOICES = [EVAL_CHEAPER_1ARM, CHOICE_CHEAPER, CHOICE_CONTROL, CHOICE_AT_HAND, CHOICE_SATURATION]
 """Issue 36's candidates, as far as their runs go (report_tables.choice_table)."""
 # Probes of other settings, hardest seeds first; a probe stopped once those failed lists its full runs only.

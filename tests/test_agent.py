@@ -288,8 +288,7 @@ class PlainTD3:
         self.actor_opt.zero_grad()
         actor = self.actor
         pre = actor.fc3(torch.relu(actor.fc2(torch.relu(actor.fc1(actor.normalise(s))))))
-        excess = torch.clamp(pre.abs() - cfg.saturation_bound, min=0.0)
-        (-self.critics[0](s, torch.tanh(pre)).mean() + cfg.saturation_penalty * (excess ** 2).mean()).backward()
+        (-self.critics[0](s, torch.tanh(pre)).mean()).backward()
         self.actor_opt.step()
         with torch.no_grad():
             for net, target in ((self.actor, self.actor_target), *zip(self.critics, self.critic_targets, strict=True)):
@@ -297,8 +296,7 @@ class PlainTD3:
                     t.mul_(1 - cfg.tau).add_(cfg.tau * p)
 
 
-@pytest.mark.parametrize("fields", [dict(), dict(twin_critics=False, relabel_share=0.0, policy_delay=2),
-                                    dict(saturation_penalty=0.5, saturation_bound=0.01)])  # a bound that bites
+@pytest.mark.parametrize("fields", [dict(), dict(twin_critics=False, relabel_share=0.0, policy_delay=2)])
 def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
     """Agent.update (stacked critics, fused Adam, foreach Polyak) computes what a plain TD3/DDPG update does."""
     cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05, **fields)  # a clip that bites
@@ -328,27 +326,6 @@ def test_update_matches_a_plain_reference_after_one_update_and_fifty(fields):
         moved = max(moved, max((p - q).abs().max().item() for p, q in zip(ours.parameters(), fresh.parameters(),
                                                                             strict=True)))
     assert moved > 30 * cfg.lr_critic  # fifty updates moved the weights well past the tolerance
-
-
-def test_saturation_penalty_brings_an_actor_at_its_bounds_back_inside_them():
-    """An actor driven to its tanh's flat ends: the penalty pulls its pre-activations back to the bound."""
-    ends = {}
-    for penalty in (0.0, 1.0):
-        cfg = DDPG(seed=0, lr_actor=1e-2, saturation_penalty=penalty, actor_units=(16, 16), critic_units=(16, 16))
-        agent = A.Agent(33, 4, cfg)
-        with torch.no_grad():
-            agent.actor.fc3.bias.fill_(6.0)  # every action at about +1
-        fill(agent.memory, 500, np.random.default_rng(0))
-        batch = one_batch(agent.memory, 256)
-        for _ in range(300):
-            agent.update(batch)
-        with torch.no_grad():
-            ends[penalty] = agent.actor.preactivation(agent.actor.normalise(batch.states)).abs()
-    assert ends[0.0].median() > 4.0  # unpenalised, it stays far out on the flat end
-    assert ends[1.0].max() < cfg.saturation_bound + 0.25
-    for field in ("saturation_penalty", "saturation_bound"):
-        with pytest.raises(ValueError, match=f"{field} must be >= 0, got -1.0"):
-            A.DDPGConfig(**{field: -1.0})
 
 
 def constant_q(critics, values) -> None:

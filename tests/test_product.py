@@ -101,7 +101,7 @@ def _as_recorded(cfg: A.DDPGConfig) -> dict:
     return json.loads(json.dumps(dataclasses.asdict(cfg)))
 
 
-REMOVED_FIELDS = {"n_step": 1}
+REMOVED_FIELDS = {"n_step": 1, "saturation_penalty": 0.0, "saturation_bound": 2.0}
 """Config fields that runs recorded and the code no longer has, with the one value today's code behaves as."""
 
 
