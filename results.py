@@ -61,11 +61,11 @@ KINDS: dict[str, tuple[str, ...]] = {
 """The fields of each kind of results entry, beside ``kind`` and :data:`PROVENANCE`: every entry of a kind has
 exactly these. ``run``: a training run (:func:`run_entry`); ``harness``: a sweep's throughput
 (``benchmarks/sweep.py``); ``transfer``: a Unity-trained actor played greedily (``benchmarks/unity_policy.py``);
-``dynamics``: policies on a dynamics (``probe_dynamics.py``); ``random_play``: the course's random agent
-(``random_play.py``); ``by_goal_speed``: greedy scores by the goal's speed (``score_by_goal.py``); ``budget``:
-seconds a training episode (``bench_budget.py``); ``env_speed``: env steps a second (``bench_env.py``);
+``dynamics``: policies on a dynamics (``probe_dynamics.py policies``); ``random_play``: the course's random
+agent (``probe_dynamics.py random``); ``by_goal_speed``: greedy scores by the goal's speed (``score_by_goal.py``);
+``budget``: seconds a training episode (``speed.py budget``); ``env_speed``: env steps a second (``speed.py env``);
 ``learner_speed``: ms an update at one batch size, the course template's style beside; ``learner_phases``: ms an
-update by phase, with its profile (``bench_learner.py``); ``sb3``: SB3's TD3 or DDPG (``bench_sb3.py``)."""
+update by phase, with its profile (``speed.py learner``); ``sb3``: SB3's TD3 or DDPG (``bench_sb3.py``)."""
 
 
 def record_frames(env: gym.Env, policy: Callable[[np.ndarray], np.ndarray], n_steps: int,

@@ -44,6 +44,7 @@ import gymnasium as gym
 import numpy as np
 from course import FIT_LEVEL, PUBLIC_RANDOM, UniformOUNoise
 from dynamics_spec import make_dynamics
+from records import EVAL_SEED
 
 import agent as A
 import reacher_env
@@ -51,8 +52,6 @@ import results
 from controller import jacobian_controller
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-EVAL_SEED = 10_000
-"""Reset seed of the first scored episode (the notebook's evaluation seed)."""
 
 DRAWS = 100_000
 """Sets of ten episodes drawn from the measured scores to estimate :func:`fit`'s probabilities."""

@@ -283,8 +283,6 @@ def episode_seconds(threads: tuple[int, ...], episodes: int) -> dict[int, float]
     One agent per thread count, each first filled past its warm-up by one episode; then their episodes
     alternate, so that every count sees the same machine load. Each count keeps its fastest episode.
     """
-    import gymnasium as gym
-
     runs = []
     for n in threads:
         env = gym.make(reacher_env.ENV_ID)
