@@ -37,8 +37,8 @@ RUN_FIELDS = (
     "seed", "arms", "budget", "dynamics", "episodes_run", "solved_episode", "solved_minutes", "wall_minutes",
     "best_mean100", "scores", "minutes", "checkpoint_episode", "selection", "stopped", "config",
     "eval_mean", "eval_std", "eval_episodes", "eval_seed", "eval_weights", "preset", "overrides", "critic",
-    "layer_norm", "final_init", "achieved_at", "hand_obs", "goal_size", "goal_speed", "variant", "quirks",
-    "mean_at", "diagnostics", "diagnostics_fixed", "select_seed", "baseline_episodes", "random_mean",
+    "layer_norm", "final_init", "achieved_at", "hand_obs", "numbers", "goal_size", "goal_speed", "variant",
+    "quirks", "mean_at", "diagnostics", "diagnostics_fixed", "select_seed", "baseline_episodes", "random_mean",
     "controller_mean")
 """A training run's fields (:func:`run_entry`'s Args say what each holds)."""
 KINDS: dict[str, tuple[str, ...]] = {
@@ -189,11 +189,11 @@ def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, 
               command: str, evaluation: np.ndarray | None = None, eval_weights: str | None = None,
               eval_seed: int | None = None, preset: str | None = None, overrides: dict[str, Any] | None = None,
               critic: str = "paper", layer_norm: bool = False, final_init: float = FINAL_INIT,
-              achieved_at: str = "circle", hand_obs: str = "shoulder", goal_size: float = GOAL_SIZE,
-              goal_speed: float = GOAL_SPEED, variant: str | None = None, quirks: list[str] | None = None,
-              mean_at: dict[str, float] | None = None, diagnostics: dict[str, Any] | None = None,
-              diagnostics_fixed: dict[str, Any] | None = None, select_seed: int | None = None,
-              baseline_episodes: int | None = None, random_mean: float | None = None,
+              achieved_at: str = "circle", hand_obs: str = "shoulder", numbers: str = "port",
+              goal_size: float = GOAL_SIZE, goal_speed: float = GOAL_SPEED, variant: str | None = None,
+              quirks: list[str] | None = None, mean_at: dict[str, float] | None = None,
+              diagnostics: dict[str, Any] | None = None, diagnostics_fixed: dict[str, Any] | None = None,
+              select_seed: int | None = None, baseline_episodes: int | None = None, random_mean: float | None = None,
               controller_mean: float | None = None) -> dict[str, Any]:
     """The results entry of one training run (kind ``"run"``): every field of :data:`KINDS`'s ``"run"``, always.
 
@@ -222,6 +222,8 @@ def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, 
         achieved_at: Where relabelled goals near the hand went (``relabel.ACHIEVED_AT``).
         hand_obs: The hand's observation columns: ``"shoulder"`` (ours) or ``"segment"`` (the original's,
             a probe of ``benchmarks/reproduce_report.py``).
+        numbers: Whose observation and actions the learner saw: ``"port"`` (``reacher_env.OBS_LAYOUT``) or
+            ``"unity"`` (the build's 33 numbers and its actions, as ``unity_env.UnityEnvironment`` sends and takes).
         goal_size: The goal's diameter.
         goal_speed: The goal's most degrees a tick.
         variant: The ``reproduce_report`` variant (a reading of the course template or a course recipe), or None.
@@ -250,7 +252,8 @@ def run_entry(result: TrainResult, config: DDPGConfig, *, seed: int, arms: int, 
     return {"kind": "run", "seed": seed, "arms": arms, "budget": budget, "dynamics": dynamics,
             **result.to_entry(), "config": dataclasses.asdict(config), **evaluated,
             "preset": preset, "overrides": dict(overrides or {}), "critic": critic, "layer_norm": layer_norm,
-            "final_init": final_init, "achieved_at": achieved_at, "hand_obs": hand_obs, "goal_size": goal_size,
+            "final_init": final_init, "achieved_at": achieved_at, "hand_obs": hand_obs, "numbers": numbers,
+            "goal_size": goal_size,
             "goal_speed": goal_speed, "variant": variant, "quirks": quirks, "mean_at": mean_at,
             "diagnostics": diagnostics, "diagnostics_fixed": diagnostics_fixed, "select_seed": select_seed,
             "baseline_episodes": baseline_episodes, "random_mean": random_mean,

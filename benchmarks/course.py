@@ -32,6 +32,10 @@ TEMPLATE: dict = dict(
 BENCHMARK: dict = dict(TEMPLATE, learn_every=20, learn_updates=10, critic_grad_clip=1.0)
 """The "Benchmark Implementation" page's amendments to the template: 10 updates after every 20 steps, the
 critic's gradient norm clipped at 1 (its third amendment, 20 arms into one buffer, is the recipe's ``arms``)."""
+BENCHMARK_PER_ARM: dict = dict(BENCHMARK, learn_updates=200)
+"""The page read per arm, as course solutions commonly run it: the template's ``step`` called once for each of the
+20 arms, each call making 10 updates every 20 steps, so 200 updates a phase. Here the 200 follow the phase's 20
+samples; there each arm's 10 followed its own sample."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,10 +54,13 @@ COURSE_RECIPES: dict[str, Recipe] = {
     "template": Recipe(TEMPLATE, 1, True),
     "benchmark": Recipe(BENCHMARK, 20, False),
     "benchmark_template_noise": Recipe(BENCHMARK, 20, True),
+    "benchmark_per_arm": Recipe(BENCHMARK_PER_ARM, 20, False),
 }
 """The course's recipes, by ``--variant`` (see the module's docstring)."""
 HAND_OBS = ("shoulder", "segment")
 """The hand's observation columns: ours (relative to the shoulder), or the original's (constant, see below)."""
+NUMBERS = ("port", "unity")
+"""Whose numbers the learner sees: the port's observation and actions, or the build's (``unity_env``'s map)."""
 
 
 class UniformOUNoise(A.OUNoise):
@@ -66,7 +73,8 @@ class UniformOUNoise(A.OUNoise):
 
 
 def run_key(variant: str, seed: int, dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
-            goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED) -> str:
+            goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED,
+            numbers: str = "port") -> str:
     """The results.json key of one run: each probe setting that differs from the env's default adds a suffix.
 
     The course's recipes (:data:`COURSE_RECIPES`) name the dynamics as a level of their own; the report's
@@ -76,8 +84,11 @@ def run_key(variant: str, seed: int, dynamics: str = reacher_env.DEFAULT_DYNAMIC
     ('reproduce/text/seed0', 'reproduce/text_unity/seed1', 'reproduce/table_goal_size10/seed2')
     >>> run_key("benchmark", 0), run_key("template", 1, dynamics="unity")
     ('reproduce/benchmark/damped/seed0', 'reproduce/template/unity/seed1')
+    >>> run_key("benchmark_per_arm", 0, dynamics="physx", numbers="unity")
+    'reproduce/benchmark_per_arm_unity_numbers/physx/seed0'
     """
-    suffix = "" if hand_obs == "shoulder" else f"_hand_{hand_obs}"
+    suffix = "" if numbers == "port" else f"_{numbers}_numbers"
+    suffix += "" if hand_obs == "shoulder" else f"_hand_{hand_obs}"
     suffix += "" if goal_size == reacher_env.GOAL_SIZE else f"_goal_size{goal_size:g}"
     suffix += "" if goal_speed == reacher_env.GOAL_SPEED else f"_goal_speed{goal_speed:g}"
     if variant in COURSE_RECIPES:

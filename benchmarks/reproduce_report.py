@@ -25,7 +25,9 @@ made to its noise (Gaussian increments, one process per arm); and
 (uniform increments, one draw of the action's size added to every arm alike).
 The quirks live here, not in agent.py. ``--dynamics unity`` runs it on the
 Unity prefab's undamped arm (``reacher_env.DYNAMICS``). Probes of what else
-differs from the original change one thing each: ``--hand-obs segment`` gives
+differs from the original change one thing each: ``--numbers unity`` gives the
+learner the build's 33 numbers and takes the build's actions (20 arms, as through
+``unity_env.UnityEnvironment``); ``--hand-obs segment`` gives
 the hand's columns as the original did (its local position in the lower
 segment, always (0, 1, 0), so they carry nothing), and ``--goal-size`` and
 ``--goal-speed`` change the touch radius and the goal's motion. Each run lands
@@ -36,6 +38,8 @@ run so far, flagged ``stopped``).
     python benchmarks/reproduce_report.py --variant text --seeds 0 1 --episodes 300 [--threads 1] [--dynamics unity]
         [--hand-obs segment] [--goal-size 5] [--goal-speed 1]
     python benchmarks/reproduce_report.py --variant benchmark --seeds 0 1 2 --episodes 200 [--dynamics unity]
+    python benchmarks/reproduce_report.py --variant benchmark_per_arm --numbers unity --seeds 0 --episodes 60 \
+        --dynamics physx
 
 The course recipes' runs land under ``reproduce/<variant>/<dynamics>/seed<N>``.
 """
@@ -51,13 +55,14 @@ import sys
 import gymnasium as gym
 import numpy as np
 import torch
-from course import COURSE_RECIPES, HAND_OBS, VARIANTS, UniformOUNoise, run_key
+from course import COURSE_RECIPES, HAND_OBS, NUMBERS, VARIANTS, UniformOUNoise, run_key
 from dynamics_spec import make_dynamics
 
 import agent as A
 import reacher_env
 import results
 import training as T
+import unity_env
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -138,21 +143,43 @@ class HandInSegmentFrame(gym.ObservationWrapper):
         return observation
 
 
+class VectorUnityNumbers(gym.vector.VectorWrapper):
+    """The build's numbers on the port's arms: what ``unity_env.UnityEnvironment`` sends and takes, as a vector env.
+
+    Observations through ``unity_env.unity_observation`` (Unity's axes and layout, the hand's constant columns),
+    actions through ``unity_env.port_actions`` (torques about Unity's X and Z), so a learner meets the arm as the
+    course's code meets it through the facade, inside ``training.train``'s loop.
+    """
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return unity_env.unity_observation(obs), info
+
+    def step(self, actions):
+        obs, rewards, terminated, truncated, info = self.env.step(unity_env.port_actions(actions))
+        return unity_env.unity_observation(obs), rewards, terminated, truncated, info
+
+
 def template_env(dynamics: str = reacher_env.DEFAULT_DYNAMICS, hand_obs: str = "shoulder",
                  goal_size: float = reacher_env.GOAL_SIZE, goal_speed: float = reacher_env.GOAL_SPEED,
-                 arms: int = 1) -> gym.Env | gym.vector.VectorEnv:
+                 arms: int = 1, numbers: str = "port") -> gym.Env | gym.vector.VectorEnv:
     """The arm as the template saw it: the time limit terminal, and the probes' changes (see :func:`run_key`).
 
-    With ``arms`` above 1, a vector env of that many arms (the course's version 2 has 20).
+    With ``arms`` above 1, a vector env of that many arms (the course's version 2 has 20). With ``numbers="unity"``
+    (20 arms only), the learner sees the build's observation and gives the build's actions.
     """
     if hand_obs not in HAND_OBS:
         raise ValueError(f"hand_obs must be 'shoulder' (ours) or 'segment' (the original's), got {hand_obs!r}")
+    if numbers not in NUMBERS:
+        raise ValueError(f"numbers must be 'port' or 'unity' (the build's, through unity_env), got {numbers!r}")
     settings = dict(dynamics=make_dynamics(dynamics), goal_size=goal_size, goal_speed=goal_speed)
     if arms > 1:
         envs = gym.make_vec(reacher_env.ENV_ID, num_envs=arms, vectorization_mode="vector_entry_point", **settings)
         if hand_obs == "segment":
             raise ValueError("hand_obs='segment' is a probe of one arm; the course recipes run with ours")
-        return VectorTimeLimitIsTerminal(envs)
+        return VectorTimeLimitIsTerminal(VectorUnityNumbers(envs) if numbers == "unity" else envs)
+    if numbers == "unity":
+        raise ValueError("numbers='unity' runs 20 arms, as the facade does; give a recipe of 20 arms")
     env = gym.make(reacher_env.ENV_ID, **settings)
     return TimeLimitIsTerminal(HandInSegmentFrame(env) if hand_obs == "segment" else env)
 
@@ -202,6 +229,8 @@ def main() -> None:
                         help="a key of reacher_env.DYNAMICS, or a probe between them ('damped:joint_damping=40')")
     parser.add_argument("--hand-obs", choices=HAND_OBS, default="shoulder",
                         help="the hand's columns: ours (relative to the shoulder) or the original's (constant)")
+    parser.add_argument("--numbers", choices=NUMBERS, default="port",
+                        help="whose observation and actions the learner sees: the port's, or the Unity build's")
     parser.add_argument("--goal-size", type=float, default=reacher_env.GOAL_SIZE, help="the goal's diameter")
     parser.add_argument("--goal-speed", type=float, default=reacher_env.GOAL_SPEED,
                         help="the goal's most degrees a tick")
@@ -211,7 +240,7 @@ def main() -> None:
     if args.episodes < 1 or args.threads < 1:
         parser.error("--episodes and --threads must be >= 1")
     probe = dict(dynamics=args.dynamics, hand_obs=args.hand_obs, goal_size=args.goal_size,
-                 goal_speed=args.goal_speed)
+                 goal_speed=args.goal_speed, numbers=args.numbers)
     recipe = COURSE_RECIPES.get(args.variant)
     arms = recipe.arms if recipe else 1
     try:
@@ -229,7 +258,8 @@ def main() -> None:
         entry = results.run_entry(
             result, agent.config, seed=seed, arms=arms, budget=args.episodes, dynamics=args.dynamics,
             command=" ".join(["python benchmarks/reproduce_report.py", *sys.argv[1:]]),
-            variant=args.variant, hand_obs=args.hand_obs, goal_size=args.goal_size, goal_speed=args.goal_speed,
+            variant=args.variant, hand_obs=args.hand_obs, numbers=args.numbers, goal_size=args.goal_size,
+            goal_speed=args.goal_speed,
             quirks=quirks(args.variant),
             mean_at={str(n): round(float(trailing[n - 1]), 2) for n in (100, 200, 264) if len(trailing) >= n})
         key = run_key(args.variant, seed, **probe)

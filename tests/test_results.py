@@ -298,6 +298,34 @@ def test_the_course_recipes_are_the_template_with_the_benchmark_pages_amendments
     assert rr.run_key("benchmark_template_noise", 2, dynamics="unity") == \
         "reproduce/benchmark_template_noise/unity/seed2"
     assert rr.quirks("benchmark")[0].startswith("Gaussian") and rr.quirks("template")[0].startswith("uniform")
+
+
+def test_the_per_arm_recipe_with_unity_numbers_meets_the_arm_as_the_facade_sends_it():
+    """``--variant benchmark_per_arm --numbers unity``: 200 updates a phase, and the facade's observations."""
+    import numpy as np
+    import reproduce_report as rr
+
+    import unity_env
+
+    per_arm = rr.template_agent("benchmark_per_arm", seed=1).config
+    assert (per_arm.learn_every, per_arm.learn_updates) == (20, 10 * 20)  # 10 updates for each of 20 arms
+    assert rr.run_key("benchmark_per_arm", 0, dynamics="physx", numbers="unity") == \
+        "reproduce/benchmark_per_arm_unity_numbers/physx/seed0"
+    wrapped = rr.template_env(arms=20, numbers="unity", dynamics="physx")
+    facade = unity_env.UnityEnvironment(num_agents=20, seed=3, dynamics="physx")
+    obs = wrapped.reset(seed=3)[0]
+    info = facade.reset()["ReacherBrain"]
+    actions = np.random.default_rng(0).uniform(-1, 1, (20, 4))
+    for _ in range(3):  # Unity's actions in, Unity's numbers out: the same arms, step by step
+        np.testing.assert_array_equal(obs, info.vector_observations)
+        obs, rewards, *_ = wrapped.step(actions)
+        info = facade.step(actions)["ReacherBrain"]
+        np.testing.assert_array_equal(rewards, info.rewards)
+    np.testing.assert_array_equal(obs, info.vector_observations)
+    with pytest.raises(ValueError, match="numbers must be"):
+        rr.template_env(arms=20, numbers="mirror")
+    with pytest.raises(ValueError, match="runs 20 arms"):
+        rr.template_env(numbers="unity")
     with pytest.raises(ValueError, match="unknown variant"):
         rr.template_agent("pendulum", seed=0)
 
