@@ -82,6 +82,50 @@ def course_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+FACADE_AT = (10, 20, 30, 40, 50, 60)
+"""The episodes at which the facade recipes' table gives each run's episode score."""
+CRITERION_B = (41, 60)
+"""Issue 48's criterion (b), stated before its runs: ``physx`` beats ``damped`` on the mean episode score over
+these episodes (first and last, counted from 1), with the benchmark recipe per arm, on every seed run on both."""
+FACADE_DYNAMICS = ("damped", "physx")
+
+
+def facade_runs(data: dict) -> dict[str, list[dict]]:
+    """The benchmark recipe per arm with Unity's numbers, by dynamics: its runs, by seed."""
+    return {dyn: sorted(load_entries(data, rr.seed_keys(data, f"reproduce/benchmark_per_arm_unity_numbers/{dyn}/")),
+                        key=lambda e: e["seed"]) for dyn in FACADE_DYNAMICS}
+
+
+def window_mean(entry: dict, window: tuple[int, int] = CRITERION_B) -> float | None:
+    """The mean episode score over ``window`` (episodes counted from 1), None if the run stopped before its end."""
+    first, last = window
+    return float(np.mean(entry["scores"][first - 1:last])) if len(entry["scores"]) >= last else None
+
+
+def criterion_b(data: dict) -> tuple[list[int], list[int]]:
+    """Criterion (b) seed by seed: the seeds run to the window's end on both dynamics, and those where physx won."""
+    runs = {dyn: {e["seed"]: window_mean(e) for e in entries} for dyn, entries in facade_runs(data).items()}
+    both = sorted(s for s in runs["physx"] if s in runs["damped"]
+                  and runs["physx"][s] is not None and runs["damped"][s] is not None)
+    return both, [s for s in both if runs["physx"][s] > runs["damped"][s]]
+
+
+def facade_table(data: dict) -> str:
+    """Appendix C: the benchmark recipe per arm (200 updates a phase) through Unity's numbers, per run."""
+    first, last = CRITERION_B
+    lines = [f"| dynamics | seed | {' | '.join(f'at {a}' for a in FACADE_AT)} | mean of {first}-{last} | commit |",
+             "|---" * (len(FACADE_AT) + 4) + "|"]
+    for dyn, entries in facade_runs(data).items():
+        for e in entries:
+            cells = [f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for a in FACADE_AT]
+            mean = window_mean(e)
+            lines.append(f"| `{dyn}` | {e['seed']} | {' | '.join(cells)} | "
+                         f"{'-' if mean is None else f'{mean:.2f}'} | {e['commit'][:7]} |")
+    page = {10: "-", 20: "-", 30: "-", 40: "-", 50: BENCHMARK_PAGE["at"][50], 60: "35 by 60-65"}
+    lines.append(f"| Unity, published | one run | {' | '.join(page[a] for a in FACADE_AT)} | | |")
+    return "\n".join(lines)
+
+
 PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": "Unity's arm with hinge damping 20 and armature 1",
                   "damped:joint_damping=40": "the damped arm with hinge damping 40"}
 """The dynamics probed between the damped arm and Unity's (does the benchmark recipe learn on any?), chosen
@@ -274,6 +318,7 @@ def tables(data: dict) -> dict[str, str]:
         "physics_rule": physics_rule_table(data),
         "reproduce_summary": reproduce_summary_table(data),
         "course_recipes": course_table(data),
+        "facade_recipes": facade_table(data),
     }
 
 
@@ -548,6 +593,9 @@ def figures(data: dict) -> dict[str, str]:
     made.update(bench_arms=str(bench.arms), bench_updates=str(bench.fields["learn_updates"]),
                 bench_every=str(bench.fields["learn_every"]), bench_clip=f"{bench.fields['critic_grad_clip']:g}",
                 page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
+    both, won = criterion_b(data)
+    made.update(criterion_b_seeds=str(len(both)), criterion_b_won=str(len(won)),
+                criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}")
     for row in rr.course_rows(data):
         course_runs = load_entries(data, row.keys)
         name = f"{row.keys[0].split('/')[1]}_{row.dynamics}"

@@ -13,7 +13,8 @@ hits every one alike, keeps each one's fastest round, prints its figures and rec
   git worktree of an earlier commit), imported beside ours; the course template's style on the ``ddpg``
   preset (a deque of namedtuples sampled with ``random.sample`` and stacked sample by sample, full backward
   passes, a Python loop over parameters for the soft update); and the floor, the default update's matrix
-  products alone. Then a training episode of the default with 1 and with 2 torch threads (``--episodes``),
+  products alone; and the default's update with each of its levers switched off (:data:`LEVERS`, :func:`without`),
+  and with all of them. Then a training episode of the default with 1 and with 2 torch threads (``--episodes``),
   and a ``torch.profiler`` profile: each part of the update (target, critics, actor, Polyak; the optimisers'
   steps) and the top ops by self time. Under ``speed/learner_phases_<N>thread``.
 - ``budget``: whole training episodes (env steps, acting, storing and the learning phases, as
@@ -33,6 +34,7 @@ of the script it replaced (``bench_env.py``, ``bench_learner.py``, ``bench_budge
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import importlib.util
 import math
@@ -155,6 +157,60 @@ def run_phases(agent: object, n: int) -> None:
     for _ in range(n):
         agent.t_step = cfg.learn_every - 1  # the next step is a learning step
         agent.step(np.zeros(S, np.float32), np.zeros(ACT, np.float32), 0.0, np.zeros(S, np.float32), False)
+
+
+class LoopCritics(torch.nn.Module):
+    """K separate :class:`model.Critic` modules, each run on its own: the critics without the batched product."""
+
+    def __init__(self, critics: list[torch.nn.Module]) -> None:
+        super().__init__()
+        self.members = torch.nn.ModuleList(critics)
+
+    def from_standardised(self, z: torch.Tensor, action: torch.Tensor, first: int | None = None) -> torch.Tensor:
+        return torch.stack([c.from_standardised(z, action) for c in self.members[:first]])  # (K, B, 1)
+
+
+LEVERS = ("batched critics", "the actor's backward alone", "one foreach Polyak", "fused Adam")
+"""The levers in the default's update, each of which :func:`without` switches off (``all``: every one)."""
+
+
+def without(agent: A.Agent, lever: str) -> A.Agent:
+    """``agent`` (in place) with ``lever`` switched off: its update as it ran before the lever, the maths the same.
+
+    ``batched critics``: K separate critics (:class:`LoopCritics`); ``the actor's backward alone``: the actor's loss
+    backward through every weight, the critics' too; ``one foreach Polyak``: a ``lerp_`` per weight (see
+    :func:`lever_context`); ``fused Adam``: PyTorch's default Adam (a loop over parameters on the CPU).
+    """
+    cfg = agent.config
+    for off in (LEVERS if lever == "all" else (lever,)):
+        if off == "batched critics":
+            agent.critics = LoopCritics(agent.critics.as_critics())
+            agent.critic_targets = LoopCritics(agent.critic_targets.as_critics()).requires_grad_(False)
+            agent._polyak = (list(agent.actor_target.parameters()) + list(agent.critic_targets.parameters()),
+                             list(agent.actor.parameters()) + list(agent.critics.parameters()))
+            agent.critic_optimizer = A.make_adam(list(agent.critics.parameters()), cfg.lr_critic, cfg.weight_decay)
+        elif off == "the actor's backward alone":
+            agent._actor_params = None  # backward(inputs=None): every leaf's gradient
+        elif off == "fused Adam":
+            agent.actor_optimizer = torch.optim.Adam(agent.actor.parameters(), lr=cfg.lr_actor)
+            agent.critic_optimizer = torch.optim.Adam(agent.critics.parameters(), lr=cfg.lr_critic,
+                                                      weight_decay=cfg.weight_decay)
+        elif off != "one foreach Polyak":
+            raise ValueError(f"lever must be one of {LEVERS} or 'all', got {off!r}")
+    return agent
+
+
+def _lerp_each(targets: list[torch.Tensor], sources: list[torch.Tensor], weight: float) -> None:
+    for target, source in zip(targets, sources, strict=True):
+        target.lerp_(source, weight)
+
+
+def lever_context(lever: str) -> contextlib.AbstractContextManager:
+    """Where ``lever`` is the foreach Polyak (or ``all``), ``torch._foreach_lerp_`` as a loop while it is open."""
+    if lever not in ("one foreach Polyak", "all"):
+        return contextlib.nullcontext()
+    from unittest import mock
+    return mock.patch.object(torch, "_foreach_lerp_", _lerp_each)
 
 
 class TemplateLearner:
@@ -316,6 +372,13 @@ def learner_speed(args: argparse.Namespace) -> None:
     ddpg = configs["ddpg"]
     template = TemplateLearner(ddpg, data)
     timed = {name: (lambda a=a: run_phases(a, args.phases)) for name, a in variants.items()}
+    for lever in (*LEVERS, "all"):  # the default's update with one lever off, or all of them
+        off = without(filled_agent(A, configs["default"], data), lever)
+
+        def run(agent: A.Agent = off, lever: str = lever) -> None:
+            with lever_context(lever):
+                run_phases(agent, args.phases)
+        timed[f"ours, default, without {lever}"] = run
     timed["course template, ddpg"] = lambda: template.phases(args.phases)
     ms = dict.fromkeys(timed, float("inf"))
     for fn in timed.values():  # warm-up
@@ -346,6 +409,9 @@ def learner_speed(args: argparse.Namespace) -> None:
                 ms[f"baseline, {name}"])
     row("ms an update, ddpg config (baseline: the course template's style)", ms["ours, ddpg"],
         ms["course template, ddpg"])
+    for lever in (*LEVERS, "all"):
+        row(f"lever: {lever} (baseline: the default's update without it)", ms["ours, default"],
+            ms[f"ours, default, without {lever}"])
     row("ms an update, default config (baseline: its matrix products alone, a floor)", ms["ours, default"], floor)
     top, parts = profile_rows(variants["ours, default"], max(5, args.phases // 2), args.top)
     print("the default's update, by part (torch.profiler, us an update, the profiler's own cost included):")

@@ -788,3 +788,30 @@ def test_require_solved_passes_a_solved_run_and_says_why_another_failed():
     spent = T.TrainResult(scores=[20.0] * 300, means=[20.0] * 300, wall_time=600.0)
     with pytest.raises(RuntimeError, match=r"budget ran out after 300 episodes .*mean 20.00, under the bar of 30"):
         spent.require_solved()
+
+
+@pytest.mark.parametrize("lever", ["batched critics", "the actor's backward alone", "one foreach Polyak",
+                                   "fused Adam", "all"])
+def test_each_speed_lever_switched_off_computes_the_same_update(lever):
+    """speed.py's levers change the update's cost, not its maths: off, ten updates land where they do on."""
+    import speed
+
+    cfg = A.DDPGConfig(seed=4, critic_grad_clip=0.05)
+    on, off = (A.Agent(33, 4, cfg, relabel=L.relabel_goals) for _ in range(2))
+    speed.without(off, lever)
+    fill(on.memory, 1000, np.random.default_rng(0))
+    for _ in range(10):
+        batch = one_batch(on.memory, 128)
+        on.update(batch)
+        with speed.lever_context(lever):
+            off.update(batch)
+    if lever in ("batched critics", "all"):
+        assert isinstance(off.critics, speed.LoopCritics)  # the lever is off: K separate critics ran
+    for ours, theirs in ((on.actor, off.actor), (on.actor_target, off.actor_target)):
+        torch.testing.assert_close(ours.state_dict(), theirs.state_dict(), rtol=0, atol=3 * cfg.lr_critic)
+    critics = [c.state_dict() for c in on.critics.as_critics()]
+    members = off.critics.members if isinstance(off.critics, speed.LoopCritics) else off.critics.as_critics()
+    for ours, theirs in zip(critics, [m.state_dict() for m in members], strict=True):
+        torch.testing.assert_close(ours, theirs, rtol=0, atol=3 * cfg.lr_critic)
+    with pytest.raises(ValueError, match="lever must be one of"):
+        speed.without(A.Agent(33, 4, cfg, relabel=L.relabel_goals), "flat buffers")
