@@ -128,12 +128,27 @@ Experience = namedtuple("Experience", ["state", "action", "reward", "next_state"
 
 
 def load_agent_module(tree: str) -> ModuleType:
-    """The ``agent.py`` of the checkout at ``tree``, imported as ``baseline_agent`` (its model.py as ours)."""
-    spec = importlib.util.spec_from_file_location("baseline_agent", os.path.join(tree, "agent.py"))
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    """The ``agent.py`` of the checkout at ``tree``, imported as ``baseline_agent``, with that checkout's model.py.
+
+    While it is imported, ``model`` names the checkout's model.py (as ``baseline_model``), so its agent builds the
+    networks it was written for; ours stays ``model`` for everything else.
+    """
+    modules = {}
+    for name in ("model", "agent"):
+        spec = importlib.util.spec_from_file_location(f"baseline_{name}", os.path.join(tree, f"{name}.py"))
+        modules[name] = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = modules[name]  # dataclasses look their module up there
+    ours = sys.modules.get("model")
+    sys.modules["model"] = modules["model"]
+    try:
+        for module in modules.values():
+            module.__spec__.loader.exec_module(module)
+    finally:
+        if ours is None:
+            del sys.modules["model"]
+        else:
+            sys.modules["model"] = ours
+    return modules["agent"]
 
 
 def filled_agent(module: ModuleType, cfg: A.DDPGConfig, data: tuple) -> object:
