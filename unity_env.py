@@ -107,6 +107,42 @@ _PORT_SEGMENTS = ("upper_arm", "lower_arm")
 _LOWER_LEVER = UNITY_LOWER_COM_SHIFT / (R.HAND_DEPTH - R.LOWER_ARM_CENTRE)  # the centre of mass, as a share of hand
 
 
+UNITY_DIFFERENCES: tuple[tuple[str, str, str], ...] = (
+    ("axes", "y up, left-handed", "z up, right-handed; Unity (x, y, z) is our (x, z, y)"),
+    ("torque axes", "world X and Z", "world x and y (the same two axes)"),
+    ("quaternion order", "x, y, z, w", "w, x, y, z (MuJoCo's)"),
+    ("observation 29-31", "the hand in the lower arm's frame: always (0, 1, 0)", "the hand relative to the shoulder"),
+    ("velocities observed", "each body's centre of mass", "each segment's centre (with the hand in its mass, "
+     "the lower segment's centre of mass lies toward the hand)"),
+    ("speed bound", f"angular drag {R.ANGULAR_DRAG:g}, each body's angular speed at most {R.MAX_JOINT_SPEED:g} rad/s, "
+     "both on its free velocity, before the joints act",
+     f"hinge damping {R.JOINT_DAMPING:g}, armature {R.JOINT_ARMATURE:g}, each hinge's speed at most "
+     f"{R.MAX_JOINT_SPEED:g} rad/s; `dynamics=\"unity\"`: Unity's drag and bound, after the step; "
+     "`dynamics=\"physx\"`: as Unity"),
+    ("the hand's mass", "its sphere shares the lower segment's mass of 1 by volume",
+     "none; `dynamics=\"unity\"` and `\"physx\"`: as Unity"),
+    ("joints", "PhysX joints with twist locked", "two hinges per segment (x, then y)"),
+    ("integrator", "PhysX 3.4: free velocities (gravity, torque, drag, the clamp), then 12 Gauss-Seidel iterations "
+     "of the joints' velocity solve with a position bias, then the poses integrated",
+     f"MuJoCo's Euler (damping implicit) at the same {R.TICK:g} s tick; `dynamics=\"physx\"`: PhysX's tick, "
+     "its solve converged (the exact projection of the free velocities onto the hinges), the hinges integrated "
+     "(they cannot drift)"),
+    ("contact", "the lower segment and hand can strike the pivot; neighbouring arms of the 20-arm build, 20 apart, "
+     "can touch", f"none (the arms are {R.ARM_SPACING:g} apart)"),
+    ("goal motion", "a script moves it every tick", "it rides a frictionless turntable spun at the drawn speed"),
+    ("goal wobble", "none in 0.4", "optional `deviation` (later ML-Agents versions)"),
+    ("goal on touch", "a `goalOn` sphere shows", "the goal turns green"),
+)
+"""How this arm differs from the Unity one: (what, Unity ML-Agents 0.4, here). :func:`differences_table` renders it
+for Report.md's appendix B; :class:`reacher_env.ReacherEnv`'s docstring holds that table."""
+
+
+def differences_table() -> str:
+    """:data:`UNITY_DIFFERENCES` as a Markdown table."""
+    return "\n".join(["| what | Unity ML-Agents 0.4 | here |", "|---|---|---|",
+                      *(f"| {what} | {unity} | {here} |" for what, unity, here in UNITY_DIFFERENCES)])
+
+
 def unity_observation_table() -> str:
     """:data:`UNITY_OBS_LAYOUT` as a Markdown table: index, meaning, unit."""
     cols = [f"{f.start}" if f.stop - f.start == 1 else f"{f.start}-{f.stop - 1}" for f in UNITY_OBS_LAYOUT]

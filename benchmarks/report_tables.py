@@ -47,6 +47,7 @@ from report_rows import Row
 import agent
 import reacher_env
 import training
+import unity_env
 from training import trailing_means
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -313,7 +314,7 @@ def tables(data: dict) -> dict[str, str]:
         # Five seeds in each one-arm row, six in each twenty-arm row.
         "ablation": sweep_table(data, [rr.DEFAULT_1ARM.seeds(*range(5)), *rr.ABLATIONS, rr.FINAL_20ARM,
                                        *rr.ABLATIONS_20ARM]),
-        "physics": reacher_env.differences_table(),
+        "physics": unity_env.differences_table(),
         "random_play": random_play_table(data),
         "physics_rule": physics_rule_table(data),
         "reproduce_summary": reproduce_summary_table(data),
@@ -483,6 +484,8 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                 speed_episode_1thread=f"{e['episode_seconds']['1']:.2f}",
                 speed_episode_2threads=f"{e['episode_seconds']['2']:.2f}",
                 **{f"speed_part_{k.split()[0]}": f"{v / 1e3:.2f}" for k, v in e["update_parts_us"].items()})
+    levers = {r["what"].removeprefix("lever: ").split(" (")[0]: r for r in e["rows"] if r["what"].startswith("lever: ")}
+    made.update({f"speed_lever_{LEVER_FIGURES[k]}": f"{r['ratio']:.2f}" for k, r in levers.items()})
     h_before, h_after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
     made.update(harness_episodes=str(h_after["episodes"] // 2), harness_after=f"{h_after['episodes_per_hour']:.0f}",
                 harness_before=f"{h_before['episodes_per_hour']:.0f}",
@@ -492,6 +495,10 @@ def paragraph_figures(data: dict) -> dict[str, str]:
 
 SPEED_KEY = "speed/learner_phases_1thread"
 """The learner benchmark's record that appendix A quotes."""
+LEVER_FIGURES = {"batched critics": "critics", "the actor's backward alone": "actor", "one foreach Polyak": "polyak",
+                 "fused Adam": "adam", "all": "all"}
+"""Each of ``speed.LEVERS`` (and ``all``) by the name of its figure, ``speed_lever_<name>``: the update's time
+without it over its time with it."""
 HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
     "harness/throughput/1arm_after/jobs2/seeds50-51"
 """The sweep harness on the same two seeds, before this schedule and code (an earlier commit's checkout) and after."""
@@ -595,7 +602,12 @@ def figures(data: dict) -> dict[str, str]:
                 page_at50=BENCHMARK_PAGE["at"][50], page_at75=BENCHMARK_PAGE["at"][75])
     both, won = criterion_b(data)
     made.update(criterion_b_seeds=str(len(both)), criterion_b_won=str(len(won)),
-                criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}")
+                criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}",
+                per_arm_updates=str(COURSE_RECIPES["benchmark_per_arm"].fields["learn_updates"]))
+    for dyn, entries in facade_runs(data).items():
+        done = [e for e in entries if window_mean(e) is not None]
+        made[f"facade_{dyn}_means"] = ", ".join(f"{window_mean(e):.2f}" for e in done) or "-"
+        made[f"facade_{dyn}_seeds"] = seeds_text(done) if done else "-"
     for row in rr.course_rows(data):
         course_runs = load_entries(data, row.keys)
         name = f"{row.keys[0].split('/')[1]}_{row.dynamics}"

@@ -13,6 +13,7 @@ from gymnasium.utils.env_checker import check_env
 
 import controller as C
 import reacher_env as R
+import unity_env
 
 
 def run_episode(env: R.ReacherEnv, policy, seed: int) -> float:
@@ -348,7 +349,7 @@ def test_the_observation_layout_tiles_the_33_columns_in_order():
 
 def test_the_env_docstring_holds_the_observation_and_difference_tables_as_the_code_renders_them():
     doc = inspect.cleandoc(R.ReacherEnv.__doc__)
-    for table in (R.observation_table(), R.differences_table()):
+    for table in (R.observation_table(), unity_env.differences_table()):
         assert f"\n{table}\n" in doc
 
 
