@@ -83,18 +83,20 @@ def course_table(data: dict) -> str:
     return "\n".join(lines)
 
 
-FACADE_AT = (10, 20, 30, 40, 50, 60)
+FACADE_AT = (10, 20, 40, 50, 60, 100, 150)
 """The episodes at which the facade recipes' table gives each run's episode score."""
 CRITERION_B = (41, 60)
 """Issue 48's criterion (b), stated before its runs: ``physx`` beats ``damped`` on the mean episode score over
 these episodes (first and last, counted from 1), with the benchmark recipe per arm, on every seed run on both."""
-FACADE_DYNAMICS = ("damped", "physx")
+FACADE_RECIPES = {"benchmark_per_arm": "per arm", "benchmark": "10 a phase"}
+"""The benchmark recipe's two readings run with Unity's numbers, each with its name in the table."""
 
 
-def facade_runs(data: dict) -> dict[str, list[dict]]:
-    """The benchmark recipe per arm with Unity's numbers, by dynamics: its runs, by seed."""
-    return {dyn: sorted(load_entries(data, rr.seed_keys(data, f"reproduce/benchmark_per_arm_unity_numbers/{dyn}/")),
-                        key=lambda e: e["seed"]) for dyn in FACADE_DYNAMICS}
+def facade_runs(data: dict, variant: str = "benchmark_per_arm") -> dict[str, list[dict]]:
+    """A benchmark reading's runs with Unity's numbers, by dynamics (those with runs), each by seed."""
+    out = {dyn: sorted(load_entries(data, rr.seed_keys(data, f"reproduce/{variant}_unity_numbers/{dyn}/")),
+                       key=lambda e: e["seed"]) for dyn in reacher_env.DYNAMICS}
+    return {dyn: runs for dyn, runs in out.items() if runs}
 
 
 def window_mean(entry: dict, window: tuple[int, int] = CRITERION_B) -> float | None:
@@ -106,24 +108,25 @@ def window_mean(entry: dict, window: tuple[int, int] = CRITERION_B) -> float | N
 def criterion_b(data: dict) -> tuple[list[int], list[int]]:
     """Criterion (b) seed by seed: the seeds run to the window's end on both dynamics, and those where physx won."""
     runs = {dyn: {e["seed"]: window_mean(e) for e in entries} for dyn, entries in facade_runs(data).items()}
-    both = sorted(s for s in runs["physx"] if s in runs["damped"]
-                  and runs["physx"][s] is not None and runs["damped"][s] is not None)
-    return both, [s for s in both if runs["physx"][s] > runs["damped"][s]]
+    physx, damped = runs.get("physx", {}), runs.get("damped", {})
+    both = sorted(s for s in physx if s in damped and physx[s] is not None and damped[s] is not None)
+    return both, [s for s in both if physx[s] > damped[s]]
 
 
 def facade_table(data: dict) -> str:
-    """Appendix C: the benchmark recipe per arm (200 updates a phase) through Unity's numbers, per run."""
+    """Appendix C: the benchmark recipe's readings through Unity's numbers, episode scores run by run."""
     first, last = CRITERION_B
-    lines = [f"| dynamics | seed | {' | '.join(f'at {a}' for a in FACADE_AT)} | mean of {first}-{last} | commit |",
-             "|---" * (len(FACADE_AT) + 4) + "|"]
-    for dyn, entries in facade_runs(data).items():
-        for e in entries:
-            cells = [f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for a in FACADE_AT]
-            mean = window_mean(e)
-            lines.append(f"| `{dyn}` | {e['seed']} | {' | '.join(cells)} | "
-                         f"{'-' if mean is None else f'{mean:.2f}'} | {e['commit'][:7]} |")
-    page = {10: "-", 20: "-", 30: "-", 40: "-", 50: BENCHMARK_PAGE["at"][50], 60: "35 by 60-65"}
-    lines.append(f"| Unity, published | one run | {' | '.join(page[a] for a in FACADE_AT)} | | |")
+    lines = [f"| updates | dynamics | seed | {' | '.join(f'at {a}' for a in FACADE_AT)} | mean of {first}-{last} "
+             "| commit |", "|---" * (len(FACADE_AT) + 5) + "|"]
+    for variant, name in FACADE_RECIPES.items():
+        for dyn, entries in facade_runs(data, variant).items():
+            for e in entries:
+                cells = [f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for a in FACADE_AT]
+                mean = window_mean(e)
+                lines.append(f"| {name} | `{dyn}` | {e['seed']} | {' | '.join(cells)} | "
+                             f"{'-' if mean is None else f'{mean:.2f}'} | {e['commit'][:7]} |")
+    page = {50: BENCHMARK_PAGE["at"][50], 60: "35 by 60-65", 100: BENCHMARK_PAGE["at"][100]}
+    lines.append(f"| Unity, published | | one run | {' | '.join(page.get(a, '-') for a in FACADE_AT)} | | |")
     return "\n".join(lines)
 
 
@@ -604,8 +607,8 @@ def figures(data: dict) -> dict[str, str]:
     made.update(criterion_b_seeds=str(len(both)), criterion_b_won=str(len(won)),
                 criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}",
                 per_arm_updates=str(COURSE_RECIPES["benchmark_per_arm"].fields["learn_updates"]))
-    for dyn, entries in facade_runs(data).items():
-        done = [e for e in entries if window_mean(e) is not None]
+    for dyn in ("damped", "physx"):
+        done = [e for e in facade_runs(data).get(dyn, []) if window_mean(e) is not None]
         made[f"facade_{dyn}_means"] = ", ".join(f"{window_mean(e):.2f}" for e in done) or "-"
         made[f"facade_{dyn}_seeds"] = seeds_text(done) if done else "-"
     for row in rr.course_rows(data):

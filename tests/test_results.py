@@ -442,3 +442,21 @@ def test_the_headline_gives_a_row_on_several_machines_its_cost_on_each():
     cells = [line.split(" | ") for line in rt.aggregate_table(data, [mixed, single]).splitlines()[2:]]
     assert cells[0][-3:] == ["12.00; 6.00", "20.0; 10.0", "AMD EPYC (3 runs); Intel Xeon (2 runs) |"]
     assert cells[1][-3:] == ["12.00", "20.0", "AMD EPYC |"]
+
+
+def test_criterion_b_compares_the_window_seed_by_seed_and_skips_runs_cut_before_its_end():
+    """Issue 48's (b): physx beats damped on episodes 41-60's mean, seed by seed; a stopped run counts for neither."""
+    import report_tables as rt
+
+    def run(seed: int, level: float, episodes: int = 60) -> dict:
+        return {"seed": seed, "scores": [0.0] * 40 + [level] * (episodes - 40), "commit": "0" * 40}
+
+    key = "reproduce/benchmark_per_arm_unity_numbers/{}/seed{}"
+    data = {key.format("damped", 0): run(0, 1.0), key.format("physx", 0): run(0, 2.0),
+            key.format("damped", 1): run(1, 3.0), key.format("physx", 1): run(1, 2.5),
+            key.format("damped", 2): run(2, 1.0), key.format("physx", 2): run(2, 9.0, episodes=55)}
+    assert rt.criterion_b(data) == ([0, 1], [0])
+    assert rt.window_mean(data[key.format("physx", 0)]) == 2.0
+    assert rt.window_mean(data[key.format("physx", 2)]) is None
+    table = rt.facade_table(data)
+    assert "| per arm | `physx` | 2 |" in table and table.count("\n") == 2 + 6
