@@ -184,6 +184,10 @@ class LoopCritics(torch.nn.Module):
     def from_standardised(self, z: torch.Tensor, action: torch.Tensor, first: int | None = None) -> torch.Tensor:
         return torch.stack([c.from_standardised(z, action) for c in self.members[:first]])  # (K, B, 1)
 
+    def set_normaliser(self, mean: torch.Tensor, std: torch.Tensor) -> None:
+        for critic in self.members:
+            critic.set_normaliser(mean, std)
+
 
 LEVERS = ("batched critics", "the actor's backward alone", "one foreach Polyak", "fused Adam")
 """The levers in the default's update, each of which :func:`without` switches off (``all``: every one)."""
