@@ -483,7 +483,7 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                 speed_before=f"{default['baseline']:.2f}",
                 speed_ddpg_ratio=f"{ms['ddpg config (baseline: the baseline checkout)']['ratio']:.2f}",
                 speed_template_ratio=f"{ms[TEMPLATE_STYLE]['ratio']:.2f}",
-                speed_floor=f"{floor['baseline']:.2f}", speed_over_floor=f"{1 / floor['ratio']:.2f}",
+                speed_floor=f"{floor['baseline']:.2f}", speed_over_floor=f"{floor['ours'] / floor['baseline']:.2f}",
                 speed_episode_1thread=f"{e['episode_seconds']['1']:.2f}",
                 speed_episode_2threads=f"{e['episode_seconds']['2']:.2f}",
                 **{f"speed_part_{k.split()[0]}": f"{v / 1e3:.2f}" for k, v in e["update_parts_us"].items()})
