@@ -822,6 +822,7 @@ def _check_render(render_mode: str | None, width: int, height: int) -> None:
         if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 1280:
             raise ValueError(f"{name} must be an integer in [16, 1280], got {value!r}")
 
+
 def observation_table() -> str:
     """:data:`OBS_LAYOUT` as a Markdown table: index, meaning, unit."""
     cols = [f"{f.start}" if f.stop - f.start == 1 else f"{f.start}-{f.stop - 1}" for f in OBS_LAYOUT]

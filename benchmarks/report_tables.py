@@ -65,14 +65,18 @@ BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read fr
 """The published curve of the course's benchmark recipe on the Unity build (20 arms): outside figures."""
 
 
+def score_at(entry: dict, episode: int) -> str:
+    """A run's score in ``episode`` (counted from 1) to two places, or "-" if the run stopped before it."""
+    return f"{entry['scores'][episode - 1]:.2f}" if len(entry["scores"]) >= episode else "-"
+
+
 def course_table(data: dict) -> str:
     """Appendix C: each course recipe's episode scores at 25, 50, 75 and 100, seed by seed, beside the published."""
     head = " | ".join(f"at {a}" for a in COURSE_AT)
     lines = [f"| recipe (dynamics) | seeds | {head} | solved |", "|---" * (len(COURSE_AT) + 3) + "|"]
     for row in rr.course_rows(data):
         runs = sorted(load_entries(data, row.keys), key=lambda e: e["seed"])
-        cells = [", ".join(f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for e in runs)
-                 for a in COURSE_AT]
+        cells = [", ".join(score_at(e, a) for e in runs) for a in COURSE_AT]
         solved = [str(e["solved_episode"]) for e in runs if e["solved_episode"] is not None]
         within = max(e["budget"] for e in runs)
         outcome = f"{len(solved)} of {len(runs)} in {within}" + (f" (at {', '.join(solved)})" if solved else "")
@@ -121,7 +125,7 @@ def facade_table(data: dict) -> str:
     for variant, name in FACADE_RECIPES.items():
         for dyn, entries in facade_runs(data, variant).items():
             for e in entries:
-                cells = [f"{e['scores'][a - 1]:.2f}" if len(e["scores"]) >= a else "-" for a in FACADE_AT]
+                cells = [score_at(e, a) for a in FACADE_AT]
                 mean = window_mean(e)
                 lines.append(f"| {name} | `{dyn}` | {e['seed']} | {' | '.join(cells)} | "
                              f"{'-' if mean is None else f'{mean:.2f}'} | {e['commit'][:7]} |")
@@ -607,8 +611,9 @@ def figures(data: dict) -> dict[str, str]:
     made.update(criterion_b_seeds=str(len(both)), criterion_b_won=str(len(won)),
                 criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}",
                 per_arm_updates=str(COURSE_RECIPES["benchmark_per_arm"].fields["learn_updates"]))
+    per_arm = facade_runs(data)
     for dyn in ("damped", "physx"):
-        done = [e for e in facade_runs(data).get(dyn, []) if window_mean(e) is not None]
+        done = [e for e in per_arm.get(dyn, []) if window_mean(e) is not None]
         made[f"facade_{dyn}_means"] = ", ".join(f"{window_mean(e):.2f}" for e in done) or "-"
         made[f"facade_{dyn}_seeds"] = seeds_text(done) if done else "-"
     for row in rr.course_rows(data):

@@ -46,6 +46,7 @@ import time
 from collections import deque, namedtuple
 from types import ModuleType
 from typing import Any
+from unittest import mock
 
 import gymnasium as gym
 import numpy as np
@@ -228,7 +229,6 @@ def lever_context(lever: str) -> contextlib.AbstractContextManager:
     """Where ``lever`` is the foreach Polyak (or ``all``), ``torch._foreach_lerp_`` as a loop while it is open."""
     if lever not in ("one foreach Polyak", "all"):
         return contextlib.nullcontext()
-    from unittest import mock
     return mock.patch.object(torch, "_foreach_lerp_", _lerp_each)
 
 
