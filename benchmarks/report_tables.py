@@ -117,6 +117,39 @@ def criterion_b(data: dict) -> tuple[list[int], list[int]]:
     return both, [s for s in both if physx[s] > damped[s]]
 
 
+PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
+"""The rule, stated before the probes ran: a dynamics becomes the default if (a) the benchmark recipe scores at
+least 30 in an episode by episode 100 on most seeds, (b) random play fits the public ten, and (c) the
+controller scores at least 37."""
+
+TRANSFER_BAR, FACADE_SEEDS = 35.0, 2
+"""Issue 48's rule, stated before its runs: ``physx`` becomes the default if (a) the shared Unity-trained actor
+scores at least ``TRANSFER_BAR`` on it through the facade, (b) :func:`criterion_b` holds on each of
+``FACADE_SEEDS`` seeds and (c) the controller scores at least ``PHYSICS_RULE_CONTROLLER`` on it."""
+
+
+def default_rule(data: dict) -> dict[str, bool | None]:
+    """Issue 48's criteria (a), (b) and (c) for ``physx`` (None: not yet measured), and ``"met"``, all three."""
+    transfer, probe = data.get("transfer/physx"), data.get("dynamics/physx")
+    both, won = criterion_b(data)
+    rule = {"a": None if transfer is None else transfer["mean"] >= TRANSFER_BAR,
+            "b": False if won != both else None if len(both) < FACADE_SEEDS else True,
+            "c": None if probe is None else probe["policies"]["controller"]["mean"] >= PHYSICS_RULE_CONTROLLER}
+    return {**rule, "met": all(rule.values())}
+
+
+def default_verdict(data: dict) -> str:
+    """The rule's verdict in words, for section 5."""
+    rule = default_rule(data)
+    if rule["met"]:
+        return "all three hold, so `physx` is to become the default"
+    failed = [k for k in "abc" if rule[k] is False]
+    open_ = [k for k in "abc" if rule[k] is None]
+    if failed:
+        return f"({') and ('.join(failed)}) failed, so `damped` stays the default and `physx` an option"
+    return f"({') and ('.join(open_)}) not yet measured, so `damped` stays the default for now"
+
+
 def facade_table(data: dict) -> str:
     """Appendix C: the benchmark recipe's readings through Unity's numbers, episode scores run by run."""
     first, last = CRITERION_B
@@ -138,12 +171,6 @@ PHYSICS_PROBES = {"unity:joint_damping=20,joint_armature=1": "Unity's arm with h
                   "damped:joint_damping=40": "the damped arm with hinge damping 40"}
 """The dynamics probed between the damped arm and Unity's (does the benchmark recipe learn on any?), chosen
 because random play on them fits the public figures, each with its name in the report."""
-
-
-PHYSICS_RULE_SCORE, PHYSICS_RULE_EPISODE, PHYSICS_RULE_CONTROLLER = 30.0, 100, 37.0
-"""The rule, stated before the probes ran: a dynamics becomes the default if (a) the benchmark recipe scores at
-least 30 in an episode by episode 100 on most seeds, (b) random play fits the public ten, and (c) the
-controller scores at least 37."""
 
 
 def physics_rule_table(data: dict) -> str:
@@ -610,7 +637,11 @@ def figures(data: dict) -> dict[str, str]:
     both, won = criterion_b(data)
     made.update(criterion_b_seeds=str(len(both)), criterion_b_won=str(len(won)),
                 criterion_b_window=f"{CRITERION_B[0]}-{CRITERION_B[1]}",
-                per_arm_updates=str(COURSE_RECIPES["benchmark_per_arm"].fields["learn_updates"]))
+                per_arm_updates=str(COURSE_RECIPES["benchmark_per_arm"].fields["learn_updates"]),
+                transfer_bar=f"{TRANSFER_BAR:g}", controller_bar=f"{PHYSICS_RULE_CONTROLLER:g}",
+                facade_seeds=str(FACADE_SEEDS), default_verdict=default_verdict(data),
+                physx_transfer=f"{data['transfer/physx']['mean']:.2f}",
+                physx_controller=f"{data['dynamics/physx']['policies']['controller']['mean']:.2f}")
     per_arm = facade_runs(data)
     for dyn in ("damped", "physx"):
         done = [e for e in per_arm.get(dyn, []) if window_mean(e) is not None]

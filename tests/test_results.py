@@ -460,3 +460,23 @@ def test_criterion_b_compares_the_window_seed_by_seed_and_skips_runs_cut_before_
     assert rt.window_mean(data[key.format("physx", 2)]) is None
     table = rt.facade_table(data)
     assert "| per arm | `physx` | 2 |" in table and table.count("\n") == 2 + 6
+
+
+def test_the_default_rule_needs_all_three_criteria_and_both_seeds():
+    """Issue 48's rule: (a) the transfer, (b) criterion (b) on two seeds, (c) the controller; a loss fails (b)."""
+    import report_tables as rt
+
+    def run(seed: int, level: float) -> dict:
+        return {"seed": seed, "scores": [level] * 60, "commit": "0" * 40}
+
+    key = "reproduce/benchmark_per_arm_unity_numbers/{}/seed{}"
+    data = {"transfer/physx": {"mean": 37.0}, "dynamics/physx": {"policies": {"controller": {"mean": 38.0}}},
+            key.format("damped", 0): run(0, 1.0), key.format("physx", 0): run(0, 2.0)}
+    assert rt.default_rule(data) == {"a": True, "b": None, "c": True, "met": False}
+    assert "(b) not yet measured" in rt.default_verdict(data)
+    data.update({key.format("damped", 1): run(1, 1.0), key.format("physx", 1): run(1, 2.0)})
+    assert rt.default_rule(data)["met"] and "`physx` is to become the default" in rt.default_verdict(data)
+    data[key.format("physx", 1)] = run(1, 0.5)
+    assert rt.default_rule(data)["b"] is False and "(b) failed" in rt.default_verdict(data)
+    data.update({key.format("physx", 1): run(1, 2.0), "transfer/physx": {"mean": 34.9}})
+    assert rt.default_rule(data) == {"a": False, "b": True, "c": True, "met": False}
