@@ -58,15 +58,15 @@ KINDS: dict[str, tuple[str, ...]] = {
     "sb3": ("algo", "sb3_version", "defaults", "seed", "episodes_run", "solved_episode", "solved_minutes",
             "wall_minutes", "best_mean100", "last10_mean", "scores", "minutes"),
 }
-"""The fields of each kind of results entry, beside ``kind`` and :data:`PROVENANCE`: every entry of a kind has
-exactly these. ``run``: a training run (:func:`run_entry`); ``harness``: a sweep's throughput
-(``benchmarks/sweep.py``); ``transfer``: a Unity-trained actor played greedily (``benchmarks/unity_policy.py``);
-``dynamics``: policies on a dynamics (``probe_dynamics.py policies``); ``random_play``: the course's random
-agent (``probe_dynamics.py random``); ``by_goal_speed``: greedy scores by the goal's speed; ``budget``: seconds a
-training episode (``speed.py budget``); ``env_speed``: env steps a second (``speed.py env``); ``learner_speed``: ms
-an update at one batch size, the course template's style beside; ``learner_phases``: ms an update by phase, with
-its profile (``speed.py learner``); ``sb3``: SB3's TD3 or DDPG. The scripts that wrote ``by_goal_speed`` and
-``sb3`` have gone; each entry's ``command`` and ``commit`` repeat it."""
+"""The fields of each kind of results entry, beside ``kind`` and :data:`PROVENANCE`: every entry of a kind has exactly
+these. ``run``: a training run (:func:`run_entry`); ``harness``: a sweep's throughput; ``transfer``: a Unity-trained
+actor played greedily (``benchmarks/unity_policy.py``); ``dynamics``: policies on a dynamics (``probe_dynamics.py
+policies``); ``random_play``: the course's random agent (``probe_dynamics.py random``); ``by_goal_speed``: greedy
+scores by the goal's speed; ``budget``: seconds a training episode (``speed.py budget``); ``env_speed``: env steps a
+second (``speed.py env``); ``learner_speed``: ms an update at one batch size, the course template's style beside;
+``learner_phases``: ms an update by phase, with its profile (``speed.py learner``); ``sb3``: SB3's TD3 or DDPG. No
+script writes ``harness``, ``by_goal_speed`` or ``sb3`` entries now; each entry's ``command`` and ``commit`` repeat
+it."""
 
 
 def record_frames(env: gym.Env, policy: Callable[[np.ndarray], np.ndarray], n_steps: int,

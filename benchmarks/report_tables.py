@@ -504,7 +504,7 @@ def paragraph_figures(data: dict) -> dict[str, str]:
     now, cheaper = budget["the default"], budget["5 updates of batch 256 every 10 steps"]
     made.update(schedule_ratio=f"{now['seconds'] / cheaper['seconds']:.2f}",
                 budget_default_seconds=f"{now['seconds']:.2f}", budget_cheap_seconds=f"{cheaper['seconds']:.2f}")
-    # An update's cost (the learner benchmark) and the harness's throughput.
+    # An update's cost (the learner benchmark).
     e = data[SPEED_KEY]
     ms = {r["what"].removeprefix("ms an update, "): r for r in e["rows"]}
     default = ms["default config (baseline: the baseline checkout)"]
@@ -520,10 +520,6 @@ def paragraph_figures(data: dict) -> dict[str, str]:
                 **{f"speed_part_{k.split()[0]}": f"{v / 1e3:.2f}" for k, v in e["update_parts_us"].items()})
     levers = {r["what"].removeprefix("lever: ").split(" (")[0]: r for r in e["rows"] if r["what"].startswith("lever: ")}
     made.update({f"speed_lever_{LEVER_FIGURES[k]}": f"{r['ratio']:.2f}" for k, r in levers.items()})
-    h_before, h_after = data[HARNESS_BEFORE], data[HARNESS_AFTER]
-    made.update(harness_episodes=str(h_after["episodes"] // 2), harness_after=f"{h_after['episodes_per_hour']:.0f}",
-                harness_before=f"{h_before['episodes_per_hour']:.0f}",
-                harness_ratio=f"{h_after['episodes_per_hour'] / h_before['episodes_per_hour']:.2f}")
     return made
 
 
@@ -533,9 +529,6 @@ LEVER_FIGURES = {"batched critics": "critics", "the actor's backward alone": "ac
                  "fused Adam": "adam", "all": "all"}
 """Each of ``speed.LEVERS`` (and ``all``) by the name of its figure, ``speed_lever_<name>``: the update's time
 without it over its time with it."""
-HARNESS_BEFORE, HARNESS_AFTER = "harness/throughput/1arm_before/jobs2/seeds50-51", \
-    "harness/throughput/1arm_after/jobs2/seeds50-51"
-"""The sweep harness on the same two seeds, before this schedule and code (an earlier commit's checkout) and after."""
 
 
 def profile_plot(data: dict, rows: list[Row], path: str, title: str) -> None:

@@ -7,8 +7,8 @@ and a sweep cut short loses only the seeds still running (a killed seed is
 recorded as far as it got, flagged ``stopped``). Then it prints, for the
 configuration: the solve rate, the median and worst episodes to solve (and
 rliable's median and IQM with 95% stratified-bootstrap intervals), the
-median minutes to solve, the greedy evaluation's mean, and the seed-hours of
-training per hour of the sweep; and it draws each seed's trailing-100 mean.
+median minutes to solve and the greedy evaluation's mean; and it draws each
+seed's trailing-100 mean.
 
     python benchmarks/sweep.py --seeds 0 1 2 3 4 --arms 1 --episodes 200 --label _x [--set FIELD=VALUE ...]
     python benchmarks/sweep.py --seeds 0 1 2 3 4 --label _x --summary-only   # from results.json alone
@@ -70,30 +70,6 @@ def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
     return time.perf_counter() - start
 
 
-def harness_key(name: str, jobs: int, seeds: list[int]) -> str:
-    """The results key of a sweep's throughput record: its configuration, ``jobs`` and seeds.
-
-    The seeds are part of the key so that a second sweep of the same configuration on
-    other seeds adds a record instead of overwriting the first one's.
-    """
-    return f"harness/{name}/jobs{jobs}/seeds{'-'.join(map(str, sorted(seeds)))}"
-
-
-def throughput(entries: list[dict], elapsed: float, jobs: int) -> dict:
-    """What a sweep got from the machine: training hours and episodes, per hour of its wall time.
-
-    Two seeds side by side each run slower than one alone, so seed-hours per hour
-    alone flatters ``jobs`` > 1; episodes per hour compares sweeps of the same runs.
-    """
-    if elapsed <= 0:
-        raise ValueError(f"elapsed must be > 0 seconds, got {elapsed!r}")
-    seed_hours = sum(e["wall_minutes"] for e in entries) / 60
-    episodes = sum(e["episodes_run"] for e in entries)
-    return {"jobs": jobs, "elapsed_hours": round(elapsed / 3600, 4), "seed_hours": round(seed_hours, 4),
-            "episodes": episodes, "seed_hours_per_hour": round(seed_hours * 3600 / elapsed, 3),
-            "episodes_per_hour": round(episodes * 3600 / elapsed, 1)}
-
-
 def plot(entries: list[dict], path: str, title: str) -> None:
     """Each seed's trailing-100 mean against episodes, their median bold, the bar at 30; saved as PNG."""
     import matplotlib
@@ -139,14 +115,13 @@ def main() -> None:
     parser.add_argument("--also", nargs="*", default=[], metavar="KEY",
                         help="more recorded runs of the same configuration to summarise with these seeds")
     args = parser.parse_args()
-    elapsed = None
     if not args.summary_only:
         bench_args = ["--arms", str(args.arms), "--episodes", str(args.episodes), "--prefix", args.prefix,
                       "--label", args.label, "--preset", args.preset, "--dynamics", args.dynamics,
                       "--results", args.results]
         if args.set:
             bench_args += ["--set", *args.set]
-        elapsed = run_seeds(args.seeds, args.jobs, bench_args)
+        run_seeds(args.seeds, args.jobs, bench_args)
     with open(args.results) as f:
         data = json.load(f)
     entries = load_entries(data, run_keys(args.prefix, args.arms, args.label, args.seeds) + args.also)
@@ -160,16 +135,6 @@ def main() -> None:
           f"{fmt(a['worst'])} (rliable)")
     print(f"seeds {sorted(e['seed'] for e in entries)}, budget {s['budget']} episodes, "
           f"machines: {sorted({results.machine_info(e) for e in entries})}")
-    if elapsed is not None:
-        # This sweep's own seeds only: --also runs ran in another sweep.
-        rate = throughput(load_entries(data, run_keys(args.prefix, args.arms, args.label, args.seeds)),
-                          elapsed, args.jobs)
-        print(f"{rate['seed_hours']:.2f} seed-hours of training in {elapsed / 3600:.2f} h of sweep: "
-              f"{rate['seed_hours_per_hour']:.2f} seed-hours per hour, {rate['episodes_per_hour']:.0f} "
-              f"episodes per hour ({args.jobs} at a time)")
-        results.save_result(args.results, harness_key(name, args.jobs, args.seeds),
-                            {"kind": "harness", **rate, "seeds": sorted(args.seeds), "arms": args.arms,
-                             **results.provenance(" ".join(["python benchmarks/sweep.py", *sys.argv[1:]]))})
     path = args.plot or os.path.join(ROOT, "runs", f"sweep_{args.arms}arm{args.label}.png")
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     plot(entries, path, f"{name}: {s['solved']}/{s['runs']} seeds solved")

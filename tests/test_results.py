@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import records
 import report_rows
-import sweep
 
 import agent as A
 import results
@@ -133,23 +132,6 @@ def test_a_killed_sweep_stops_its_running_seeds_and_starts_no_more(tmp_path):
     assert proc.wait(timeout=30) != 0
     assert (tmp_path / "stopped0").exists() and (tmp_path / "stopped1").exists()
     assert not (tmp_path / "started2").exists()
-
-
-def test_sweep_throughput_counts_its_runs_per_hour_of_wall_time():
-    entries = [dict(run(0, 120), wall_minutes=30.0, episodes_run=120),
-               dict(run(1, None), wall_minutes=60.0, episodes_run=200)]
-    rate = sweep.throughput(entries, elapsed=3600.0, jobs=2)
-    assert rate["seed_hours"] == 1.5 and rate["seed_hours_per_hour"] == 1.5
-    assert rate["episodes"] == 320 and rate["episodes_per_hour"] == 320.0
-    with pytest.raises(ValueError, match="elapsed"):
-        sweep.throughput(entries, elapsed=0.0, jobs=2)
-
-
-def test_sweeps_of_one_configuration_on_other_seeds_get_their_own_harness_keys():
-    first = sweep.harness_key("sweep/1arm", 2, [11, 10])
-    assert first == "harness/sweep/1arm/jobs2/seeds10-11"
-    assert sweep.harness_key("sweep/1arm", 2, [12, 13]) != first
-    assert sweep.harness_key("sweep/1arm", 1, [10, 11]) != first
 
 
 def test_the_reproduction_table_gives_the_trailing_mean_at_an_episode_or_a_dash():
