@@ -409,9 +409,7 @@ class Agent:
         for target in (self.actor_target, self.critic_targets):
             target.requires_grad_(False)  # targets move only by the soft update
         self._actor_params = list(self.actor.parameters())
-        # Polyak averaging pairs every weight with its target's, in one foreach call.
-        self._polyak = (list(self.actor_target.parameters()) + list(self.critic_targets.parameters()),
-                        self._actor_params + list(self.critics.parameters()))
+        self.pair_targets()
         self.actor_optimizer = make_adam(self._actor_params, lr=cfg.lr_actor)
         # One optimiser over both critics, their losses summed (as SB3's TD3), their gradients clipped together.
         self.critic_optimizer = make_adam(list(self.critics.parameters()), lr=cfg.lr_critic,
@@ -429,7 +427,13 @@ class Agent:
         self.episodes = 0  # episodes started with reset()
         self.updates = 0  # gradient updates done
 
+    def pair_targets(self) -> None:
+        """Pair every weight with its target's, for Polyak averaging in one foreach call (again after a swap)."""
+        self._polyak = (list(self.actor_target.parameters()) + list(self.critic_targets.parameters()),
+                        list(self.actor.parameters()) + list(self.critics.parameters()))
+
     # --- acting -------------------------------------------------------------------
+
     def act(self, states: np.ndarray, add_noise: bool = True) -> np.ndarray:
         """The actor's actions for ``states`` (S,) or (N, S), plus OU noise, clipped to [-1, 1].
 

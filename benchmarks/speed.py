@@ -206,8 +206,7 @@ def without(agent: A.Agent, lever: str) -> A.Agent:
         if off == "batched critics":
             agent.critics = LoopCritics(agent.critics.as_critics())
             agent.critic_targets = LoopCritics(agent.critic_targets.as_critics()).requires_grad_(False)
-            agent._polyak = (list(agent.actor_target.parameters()) + list(agent.critic_targets.parameters()),
-                             list(agent.actor.parameters()) + list(agent.critics.parameters()))
+            agent.pair_targets()
             agent.critic_optimizer = A.make_adam(list(agent.critics.parameters()), cfg.lr_critic, cfg.weight_decay)
         elif off == "the actor's backward alone":
             agent._actor_params = None  # backward(inputs=None): every leaf's gradient
