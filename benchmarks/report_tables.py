@@ -63,6 +63,9 @@ COURSE_AT = (25, 50, 75, 100)
 BENCHMARK_PAGE = {"source": "the course's Benchmark Implementation page, read from its plot (../shared/reference.md)",
                   "at": {25: "about 1", 50: "about 20", 75: "37-39", 100: "37-39"}, "solved": "near 130"}
 """The published curve of the course's benchmark recipe on the Unity build (20 arms): outside figures."""
+PAGE_NEAR_AT50 = 10.0
+"""A reading of the benchmark page comes near it if one of its runs scores at least this at episode 50 (the page:
+about 20)."""
 
 
 def score_at(entry: dict, episode: int) -> str:
@@ -635,6 +638,12 @@ def figures(data: dict) -> dict[str, str]:
                 facade_seeds=str(FACADE_SEEDS), default_verdict=default_verdict(data),
                 physx_transfer=f"{data['transfer/physx']['mean']:.2f}",
                 physx_controller=f"{data['dynamics/physx']['policies']['controller']['mean']:.2f}")
+    at50 = {v: [e["scores"][49] for runs in facade_runs(data, v).values() for e in runs if len(e["scores"]) >= 50]
+            for v in FACADE_RECIPES}
+    near = [FACADE_RECIPES[v] for v, scores in at50.items() if scores and max(scores) >= PAGE_NEAR_AT50]
+    made.update(facade_best_at50=f"{max(max(s) for s in at50.values() if s):.2f}",
+                facade_match=f"The {' and '.join(near)} reading comes near the page" if near
+                else "Neither reading matches the page")
     per_arm = facade_runs(data)
     for dyn in ("damped", "physx"):
         done = [e for e in per_arm.get(dyn, []) if window_mean(e) is not None]
