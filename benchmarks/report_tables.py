@@ -141,11 +141,29 @@ def default_rule(data: dict) -> dict[str, bool | None]:
     return {**rule, "met": all(rule.values())}
 
 
+PHYSX_CHECK = {1: range(5), 20: range(3)}
+"""Issue 48's check before ``physx`` becomes the default: our learner on it, tuning seeds by arm count (one arm:
+0-4, budget 200; twenty arms: 0-2, budget 150); it must solve every one."""
+
+
+def physx_check(data: dict) -> dict[int, tuple[int, int]]:
+    """Our learner on ``physx``: (solved, run) of :data:`PHYSX_CHECK`'s seeds so far, by arm count."""
+    out = {}
+    for arms, seeds in PHYSX_CHECK.items():
+        keys = (f"tuning/{arms}arm_physx/seed{s}" for s in seeds)
+        runs = [data[k] for k in keys if k in data and not data[k]["stopped"]]  # a run stopped early: not yet
+        out[arms] = (_solved(runs), len(runs))
+    return out
+
+
 def default_verdict(data: dict) -> str:
-    """The rule's verdict in words, for section 5."""
+    """The rule's verdict in words, for section 5, with our learner's check on ``physx`` where the rule is met."""
     rule = default_rule(data)
     if rule["met"]:
-        return "all three hold, so `physx` is to become the default"
+        check = physx_check(data)
+        (one, one_run), (twenty, twenty_run) = check[1], check[20]
+        return (f"all three hold: `physx` becomes the default once our learner solves all its tuning seeds there "
+                f"(so far {one} of {one_run} with one arm, {twenty} of {twenty_run} with twenty)")
     failed = [k for k in "abc" if rule[k] is False]
     open_ = [k for k in "abc" if rule[k] is None]
     if failed:

@@ -457,7 +457,15 @@ def test_the_default_rule_needs_all_three_criteria_and_both_seeds():
     assert rt.default_rule(data) == {"a": True, "b": None, "c": True, "met": False}
     assert "(b) not yet measured" in rt.default_verdict(data)
     data.update({key.format("damped", 1): run(1, 1.0), key.format("physx", 1): run(1, 2.0)})
-    assert rt.default_rule(data)["met"] and "`physx` is to become the default" in rt.default_verdict(data)
+    assert rt.default_rule(data)["met"] and "`physx` becomes the default once" in rt.default_verdict(data)
+    # The check of our learner on physx: solved tuning seeds so far, a run stopped early not counted yet.
+    data.update({"tuning/1arm_physx/seed0": {"solved_episode": 120, "stopped": False},
+                 "tuning/1arm_physx/seed1": {"solved_episode": None, "stopped": False},
+                 "tuning/1arm_physx/seed2": {"solved_episode": None, "stopped": True},
+                 "tuning/20arm_physx/seed0": {"solved_episode": 101, "stopped": False},
+                 "tuning/1arm_physx/seed9": {"solved_episode": 99, "stopped": False}})  # not a check seed
+    assert rt.physx_check(data) == {1: (1, 2), 20: (1, 1)}
+    assert "(so far 1 of 2 with one arm, 1 of 1 with twenty)" in rt.default_verdict(data)
     data[key.format("physx", 1)] = run(1, 0.5)
     assert rt.default_rule(data)["b"] is False and "(b) failed" in rt.default_verdict(data)
     data.update({key.format("physx", 1): run(1, 2.0), "transfer/physx": {"mean": 34.9}})
