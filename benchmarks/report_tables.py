@@ -162,8 +162,11 @@ def default_verdict(data: dict) -> str:
     if rule["met"]:
         check = physx_check(data)
         (one, one_run), (twenty, twenty_run) = check[1], check[20]
-        return (f"all three hold: `physx` becomes the default once our learner solves all its tuning seeds there "
-                f"(so far {one} of {one_run} with one arm, {twenty} of {twenty_run} with twenty)")
+        tally = f"{one} of {one_run} one-arm and {twenty} of {twenty_run} twenty-arm tuning seeds"
+        if one < one_run or twenty < twenty_run:
+            return f"all three hold, but on it our learner, unchanged, solved {tally}, so it is to be tuned there first"
+        return f"all three hold: `physx` becomes the default once our learner solves every tuning seed there " \
+               f"(so far {tally})"
     failed = [k for k in "abc" if rule[k] is False]
     open_ = [k for k in "abc" if rule[k] is None]
     if failed:

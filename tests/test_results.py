@@ -465,7 +465,9 @@ def test_the_default_rule_needs_all_three_criteria_and_both_seeds():
                  "tuning/20arm_physx/seed0": {"solved_episode": 101, "stopped": False},
                  "tuning/1arm_physx/seed9": {"solved_episode": 99, "stopped": False}})  # not a check seed
     assert rt.physx_check(data) == {1: (1, 2), 20: (1, 1)}
-    assert "(so far 1 of 2 with one arm, 1 of 1 with twenty)" in rt.default_verdict(data)
+    assert "solved 1 of 2 one-arm and 1 of 1 twenty-arm tuning seeds, so it is to be tuned" in rt.default_verdict(data)
+    del data["tuning/1arm_physx/seed1"]
+    assert "every tuning seed there (so far 1 of 1 one-arm and 1 of 1 twenty-arm" in rt.default_verdict(data)
     data[key.format("physx", 1)] = run(1, 0.5)
     assert rt.default_rule(data)["b"] is False and "(b) failed" in rt.default_verdict(data)
     data.update({key.format("physx", 1): run(1, 2.0), "transfer/physx": {"mean": 34.9}})
