@@ -131,13 +131,19 @@ scores at least ``TRANSFER_BAR`` on it through the facade, (b) :func:`criterion_
 ``FACADE_SEEDS`` seeds and (c) the controller scores at least ``PHYSICS_RULE_CONTROLLER`` on it."""
 
 
+def controller_mean(data: dict, dynamics: str) -> float | None:
+    """The Jacobian controller's mean score on ``dynamics`` (``probe_dynamics.py policies``), None if not probed."""
+    probe = data.get(f"dynamics/{dynamics}")
+    return None if probe is None else probe["policies"]["controller"]["mean"]
+
+
 def default_rule(data: dict) -> dict[str, bool | None]:
     """Issue 48's criteria (a), (b) and (c) for ``physx`` (None: not yet measured), and ``"met"``, all three."""
-    transfer, probe = data.get("transfer/physx"), data.get("dynamics/physx")
+    transfer, controller = data.get("transfer/physx"), controller_mean(data, "physx")
     both, won = criterion_b(data)
     rule = {"a": None if transfer is None else transfer["mean"] >= TRANSFER_BAR,
             "b": False if won != both else None if len(both) < FACADE_SEEDS else True,
-            "c": None if probe is None else probe["policies"]["controller"]["mean"] >= PHYSICS_RULE_CONTROLLER}
+            "c": None if controller is None else controller >= PHYSICS_RULE_CONTROLLER}
     return {**rule, "met": all(rule.values())}
 
 
@@ -208,14 +214,13 @@ def physics_rule_table(data: dict) -> str:
             continue
         best = [max(e["scores"][:PHYSICS_RULE_EPISODE]) for e in runs]  # each run's best episode by then
         reached = sum(b >= PHYSICS_RULE_SCORE for b in best)
-        random, probe = data.get(f"random_play/{dynamics}"), data.get(f"dynamics/{dynamics}")
+        random, controller = data.get(f"random_play/{dynamics}"), controller_mean(data, dynamics)
         fit = random["fit"]["1"] if random else None
-        controller = probe["policies"]["controller"]["mean"] if probe else None
         meets = (reached > len(runs) / 2, bool(fit and fit["fits"]),
                  controller is not None and controller >= PHYSICS_RULE_CONTROLLER)
         fits = f"{'yes' if meets[1] else 'no'} ({fit['p_low']:.2f}, {fit['p_high']:.2f})" if fit else "-"
         lines.append(f"| {PHYSICS_PROBES.get(dynamics, dynamics)} | {seeds_text(runs)} | {reached} of {len(runs)} "
-                     f"| {max(best):.2f} | {fits} | {f'{controller:.2f}' if probe else '-'} "
+                     f"| {max(best):.2f} | {fits} | {'-' if controller is None else f'{controller:.2f}'} "
                      f"| {'yes' if all(meets) else 'no'} |")
     return "\n".join(lines)
 
@@ -658,7 +663,7 @@ def figures(data: dict) -> dict[str, str]:
                 transfer_bar=f"{TRANSFER_BAR:g}", controller_bar=f"{PHYSICS_RULE_CONTROLLER:g}",
                 facade_seeds=str(FACADE_SEEDS), default_verdict=default_verdict(data),
                 physx_transfer=f"{data['transfer/physx']['mean']:.2f}",
-                physx_controller=f"{data['dynamics/physx']['policies']['controller']['mean']:.2f}")
+                physx_controller=f"{controller_mean(data, 'physx'):.2f}")
     at50 = {v: [e["scores"][49] for runs in facade_runs(data, v).values() for e in runs if len(e["scores"]) >= 50]
             for v in FACADE_RECIPES}
     near = [FACADE_RECIPES[v] for v, scores in at50.items() if scores and max(scores) >= PAGE_NEAR_AT50]

@@ -38,8 +38,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
-              script: str = os.path.join(ROOT, "benchmarks", "bench_solve.py")) -> float:
-    """Run ``script`` (``bench_solve.py``) once per seed, ``jobs`` at a time; return the sweep's wall seconds.
+              script: str = os.path.join(ROOT, "benchmarks", "bench_solve.py")) -> None:
+    """Run ``script`` (``bench_solve.py``) once per seed, ``jobs`` at a time.
 
     Stopped by Ctrl-C or by ``kill`` (SIGTERM), it stops the seeds still running,
     which record what they have, and re-raises KeyboardInterrupt.
@@ -50,7 +50,6 @@ def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
     threads = "1" if jobs > 1 else "2"
     env = dict(os.environ, OMP_NUM_THREADS=threads, MKL_NUM_THREADS=threads)
     pending, running = list(seeds), []
-    start = time.perf_counter()
     try:
         while pending or running:
             while pending and len(running) < jobs:
@@ -67,7 +66,6 @@ def run_seeds(seeds: list[int], jobs: int, bench_args: list[str],
             proc.terminate()
         for proc in running:
             proc.wait()
-    return time.perf_counter() - start
 
 
 def plot(entries: list[dict], path: str, title: str) -> None:
